@@ -1,9 +1,14 @@
 #!/usr/bin/env bash
 # Idempotent set-up for a fresh Debian machine with only Rust and Python:
-#   - apt: libclang-dev (bindgen, for fmi-sys), pkg-config
-#   - a Python venv in .venv with tests/requirements.txt (fmpy, ezc3d, scipy, pyarrow, mcap, duckdb, pytest)
+#   - apt: libclang-dev (bindgen, for fmi-sys), pkg-config, openjdk-17-jre-headless (Spark's
+#     JVM; skipped when a `java` is already on PATH)
+#   - a Python venv in .venv with tests/requirements.txt (fmpy, ezc3d, scipy, pyarrow, mcap,
+#     duckdb, pytest, maturin, pyspark, ray[data])
 #   - cargo-deny and cargo-about (pinned, from crates.io) for scripts/licences.sh, and every crate
 #     of Cargo.lock fetched (cargo fetch) so that licence check runs offline
+#   - the `freexo` Python package (python/) built by maturin into the workspace's target dir
+#     (target/wheels) and installed into .venv; rebuilt only when its Rust or Python sources
+#     changed (stamp: .venv/.freexo-wheel.sha256)
 # Safe to run again: each step checks before it acts.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -12,6 +17,8 @@ need_apt=()
 for pkg in libclang-dev pkg-config; do
   dpkg -s "$pkg" >/dev/null 2>&1 || need_apt+=("$pkg")
 done
+command -v java >/dev/null 2>&1 || dpkg -s openjdk-17-jre-headless >/dev/null 2>&1 \
+  || need_apt+=(openjdk-17-jre-headless)
 if [ ${#need_apt[@]} -gt 0 ]; then
   echo "setup: installing apt packages: ${need_apt[*]}"
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
@@ -41,4 +48,19 @@ install_cargo_tool cargo-about 0.9.3 --features cli
 # cargo-deny reads the manifest of every crate in Cargo.lock (Windows-only ones too).
 cargo fetch --locked --quiet
 
-echo "setup: ok (apt packages present, .venv ready, licence tools installed)"
+# The Python package: a wheel per source state (every tracked file the crate builds from).
+wheel_stamp=.venv/.freexo-wheel.sha256
+wheel_want=$( { sha256sum Cargo.toml Cargo.lock; find core/src pipeline/src python -type f \
+  \( -name '*.rs' -o -name '*.toml' -o -name '*.py' -o -name '*.pyi' -o -name 'py.typed' \) \
+  -print0 | sort -z | xargs -0 sha256sum; sha256sum core/Cargo.toml pipeline/Cargo.toml; } \
+  | sha256sum | cut -d' ' -f1)
+if [ "$(cat "$wheel_stamp" 2>/dev/null)" != "$wheel_want" ] \
+   || ! .venv/bin/python -c "import freexo" >/dev/null 2>&1; then
+  echo "setup: building the freexo wheel (maturin, release, target/wheels)"
+  rm -f target/wheels/freexo-*.whl
+  .venv/bin/maturin build --release --quiet -m python/Cargo.toml --out target/wheels \
+    --interpreter .venv/bin/python
+  .venv/bin/pip install -q --force-reinstall --no-deps target/wheels/freexo-*.whl
+  echo "$wheel_want" > "$wheel_stamp"
+fi
+echo "setup: ok (apt packages present, .venv ready, licence tools and freexo installed)"

@@ -12,6 +12,7 @@
 //! filled frames are flagged `gap_filled`.
 
 pub mod gapfill;
+pub mod inputs;
 
 use crate::parquet_io::{self, pq_err};
 use crate::{Error, Recording, Result};
@@ -310,17 +311,8 @@ pub const DEFAULT_BIACROMIAL_M: f64 = 0.38;
 pub const PIG_ELBOW_OFFSET_M: f64 = 0.042;
 
 /// How the GH centre is obtained (`freexo angles --gh`).
-#[derive(
-    Debug,
-    Clone,
-    Copy,
-    PartialEq,
-    Eq,
-    Default,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum GhMethod {
     /// Per recording: the virtual GH marker when the file has one, else the scapula pivot fit
@@ -340,11 +332,28 @@ pub enum GhMethod {
     Acromion,
 }
 
-/// The `--gh` spelling of a method (`pivot-scapula`, …).
+/// The `--gh` spelling of a method (`pivot-scapula`, …): the serde name with `-` for `_`.
 pub fn gh_method_name(m: GhMethod) -> String {
-    use clap::ValueEnum;
-    m.to_possible_value()
-        .map_or_else(|| format!("{m:?}"), |v| v.get_name().to_string())
+    serde_json::to_value(m)
+        .ok()
+        .and_then(|v| v.as_str().map(|s| s.replace('_', "-")))
+        .unwrap_or_else(|| format!("{m:?}"))
+}
+
+impl std::str::FromStr for GhMethod {
+    type Err = String;
+
+    /// The names `freexo angles --gh` takes: `auto`, `marker`, `pivot-scapula`,
+    /// `pivot-thorax`, `acromion` (`_` for `-` accepted).
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        let v = serde_json::Value::String(s.replace('-', "_"));
+        serde_json::from_value(v).map_err(|_| {
+            format!(
+                "gh = {s:?}: expected one of \"auto\", \"marker\", \"pivot-scapula\", \
+                 \"pivot-thorax\", \"acromion\""
+            )
+        })
+    }
 }
 
 impl GhMethod {
@@ -790,19 +799,11 @@ pub fn trial_points(
     );
 
     let n = rec.n_frames;
+    let (subject, session) = session_key(rec, path);
     let mut tp = TrialPoints {
         path: path.to_path_buf(),
-        subject: rec.subject.clone().unwrap_or_else(|| "unknown".into()),
-        session: rec
-            .extra
-            .get("session")
-            .cloned()
-            .or_else(|| {
-                path.parent()
-                    .and_then(|p| p.file_name())
-                    .map(|s| s.to_string_lossy().into_owned())
-            })
-            .unwrap_or_else(|| "session".into()),
+        subject,
+        session,
         trial: rec.trial.clone().unwrap_or_else(|| {
             path.file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
@@ -1043,6 +1044,24 @@ pub struct SessionGroup {
     pub session: String,
     /// Indices into the input slice.
     pub members: Vec<usize>,
+}
+
+/// The (subject, session) a recording read from `path` belongs to, by which `Oc` is fitted:
+/// its subject (`unknown` when absent) and its `session` extra metadata, else the name of
+/// its folder (`session` when it has none).
+pub fn session_key(rec: &Recording, path: &Path) -> (String, String) {
+    let subject = rec.subject.clone().unwrap_or_else(|| "unknown".into());
+    let session = rec
+        .extra
+        .get("session")
+        .cloned()
+        .or_else(|| {
+            path.parent()
+                .and_then(|p| p.file_name())
+                .map(|s| s.to_string_lossy().into_owned())
+        })
+        .unwrap_or_else(|| "session".into());
+    (subject, session)
 }
 
 /// Groups trials by (subject, session), in first-appearance order.
@@ -1435,6 +1454,18 @@ impl MarkerRoles {
     }
 }
 
+/// The two key-value metadata entries of the files [`write_batch_atomic`] writes: `key` =
+/// `value` and [`crate::schema::keys::READER_VERSION`].
+fn file_key_values(key: &str, value: String) -> Vec<parquet::file::metadata::KeyValue> {
+    parquet_io::key_values([
+        (key, value),
+        (
+            crate::schema::keys::READER_VERSION,
+            parquet_io::READER_VERSION.to_string(),
+        ),
+    ])
+}
+
 /// Writes one Arrow batch as a Parquet file atomically through the crate's one writer
 /// ([`crate::parquet_io`]: zstd level 3, temp file + rename), a dictionary only on
 /// `dictionary_columns`, and two key-value metadata entries: `key` = `value` and
@@ -1448,13 +1479,7 @@ pub fn write_batch_atomic(
 ) -> Result<()> {
     let table = parquet_io::TableSpec {
         schema: batch.schema(),
-        key_values: parquet_io::key_values([
-            (key, value),
-            (
-                crate::schema::keys::READER_VERSION,
-                parquet_io::READER_VERSION.to_string(),
-            ),
-        ]),
+        key_values: file_key_values(key, value),
         dictionary_columns,
     };
     let opts = parquet_io::WriteOptions::new();
@@ -1494,18 +1519,36 @@ impl AnglesTable {
             .map_err(|e| pq_err(Path::new(&self.meta.source), e))
     }
 
+    /// The metadata JSON recorded under [`crate::schema::ANGLES_METADATA_KEY`].
+    fn meta_json(&self) -> String {
+        serde_json::to_string(&self.meta).unwrap_or_else(|_| "null".into())
+    }
+
     /// Writes the angles Parquet file atomically, metadata as JSON under
     /// [`crate::schema::ANGLES_METADATA_KEY`].
     pub fn write_parquet(&self, path: &Path) -> Result<()> {
         let batch = self.to_record_batch()?;
-        let meta = serde_json::to_string(&self.meta).unwrap_or_else(|_| "null".into());
         write_batch_atomic(
             path,
             &batch,
             crate::schema::ANGLES_METADATA_KEY,
-            meta,
+            self.meta_json(),
             &parquet_io::ANGLES_DICTIONARY_COLUMNS,
         )
+    }
+
+    /// The table as [`AnglesTable::write_parquet`] writes it, in memory: one batch of
+    /// [`crate::schema::angles`] whose schema metadata is the file's key-value metadata.
+    pub fn to_arrow(&self) -> Result<arrow::record_batch::RecordBatch> {
+        let batch = self.to_record_batch()?;
+        let meta = file_key_values(crate::schema::ANGLES_METADATA_KEY, self.meta_json())
+            .into_iter()
+            .filter_map(|k| Some((k.key, k.value?)))
+            .collect::<std::collections::HashMap<_, _>>();
+        let schema = arrow::datatypes::Schema::clone(&crate::schema::angles()).with_metadata(meta);
+        batch
+            .with_schema(std::sync::Arc::new(schema))
+            .map_err(|e| pq_err(Path::new(&self.meta.source), e))
     }
 
     /// Reads an angles Parquet file written by [`AnglesTable::write_parquet`].

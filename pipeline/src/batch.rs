@@ -19,7 +19,6 @@
 //! ```
 
 use crate::{Error, Result};
-use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
 use sha2::{Digest, Sha256};
@@ -36,6 +35,33 @@ pub struct Input {
     /// Path relative to the directory it was found under (the file name for files given
     /// directly); outputs mirror it under `OUT`.
     pub rel: PathBuf,
+}
+
+/// Output names of `inputs`, one per input, unique within each relative folder: `stem(rel)`,
+/// or the input's whole file name when another input of the same folder has the same stem
+/// (the same trial exported as C3D, CSV and TRC → `trial.c3d`, `trial.csv`, `trial.trc`).
+/// The one naming rule of `freexo convert` and `freexo angles`: no two inputs of a run write
+/// the same file.
+pub fn output_names(inputs: &[Input], stem: impl Fn(&Path) -> String) -> Vec<String> {
+    let key = |i: &Input| {
+        let dir = i.rel.parent().map(Path::to_path_buf).unwrap_or_default();
+        (dir, stem(&i.rel))
+    };
+    let mut count: std::collections::HashMap<(PathBuf, String), usize> =
+        std::collections::HashMap::new();
+    for i in inputs {
+        *count.entry(key(i)).or_default() += 1;
+    }
+    inputs
+        .iter()
+        .map(|i| {
+            let k = key(i);
+            match i.rel.file_name() {
+                Some(name) if count[&k] > 1 => name.to_string_lossy().into_owned(),
+                _ => k.1,
+            }
+        })
+        .collect()
 }
 
 /// How progress is shown.
@@ -332,6 +358,48 @@ fn walk(
     Ok(())
 }
 
+/// The progress bar: indicatif's with the `cli` feature; without it there is none (the plain
+/// lines stand in, as when stderr is not a terminal).
+mod bar {
+    #[cfg(feature = "cli")]
+    pub(super) fn new(n: usize) -> Option<indicatif::ProgressBar> {
+        let b = indicatif::ProgressBar::new(n as u64);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} {wide_msg}",
+        ) {
+            b.set_style(style);
+        }
+        Some(b)
+    }
+
+    /// Stands in for indicatif's bar without the `cli` feature (never built).
+    #[cfg(not(feature = "cli"))]
+    pub(super) enum NoBar {}
+
+    #[cfg(not(feature = "cli"))]
+    impl NoBar {
+        pub(super) fn inc(&self, _: u64) {}
+        pub(super) fn set_message(&self, _: String) {}
+        pub(super) fn println(&self, _: String) {}
+        pub(super) fn finish_and_clear(&self) {}
+    }
+
+    #[cfg(not(feature = "cli"))]
+    pub(super) fn new(_n: usize) -> Option<NoBar> {
+        None
+    }
+}
+
+/// The message a batch reports for a failed input: the error's text without its leading
+/// `"<path>: "` (the report names the input already).
+pub fn file_message(e: &Error, path: &Path) -> String {
+    let full = e.to_string();
+    let prefix = format!("{}: ", path.display());
+    full.strip_prefix(&prefix)
+        .map(str::to_owned)
+        .unwrap_or(full)
+}
+
 /// Runs `f` on every input on a pool of `cfg.jobs` threads. One failing (or panicking) file
 /// never stops the batch: its error goes into the report. Results are in input order.
 pub fn run<F>(cfg: &BatchConfig, inputs: &[Input], f: F) -> BatchReport
@@ -341,15 +409,7 @@ where
     let start = Instant::now();
     let n = inputs.len();
     let bar = match cfg.progress {
-        Progress::Auto if std::io::stderr().is_terminal() => {
-            let b = ProgressBar::new(n as u64);
-            if let Ok(style) = ProgressStyle::with_template(
-                "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} {wide_msg}",
-            ) {
-                b.set_style(style);
-            }
-            Some(b)
-        }
+        Progress::Auto if std::io::stderr().is_terminal() => bar::new(n),
         _ => None,
     };
     let plain = bar.is_none() && cfg.progress != Progress::Quiet;
@@ -373,16 +433,7 @@ where
         let (status, outputs, frames, message) = match result {
             Ok(Outcome::Done { outputs, frames }) => (Status::Ok, outputs, frames, String::new()),
             Ok(Outcome::Skipped { reason, outputs }) => (Status::Skipped, outputs, 0, reason),
-            Err(e) => {
-                // The table names the input already; drop the error's leading "path: ".
-                let full = e.to_string();
-                let prefix = format!("{}: ", input.path.display());
-                let msg = full
-                    .strip_prefix(&prefix)
-                    .map(str::to_owned)
-                    .unwrap_or(full);
-                (Status::Failed, Vec::new(), 0, msg)
-            }
+            Err(e) => (Status::Failed, Vec::new(), 0, file_message(&e, &input.path)),
         };
         let k = done.fetch_add(1, Ordering::Relaxed) + 1;
         let word = match status {

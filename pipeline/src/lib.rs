@@ -10,9 +10,15 @@
 //!
 //! Units: every [`Recording`] holds metres and seconds whatever the source used; the source's
 //! unit is kept in [`Recording::original_units`].
+//!
+//! Features: `cli` (default) adds the `freexo` command ([`cli`], [`commands`]: clap, progress
+//! bars) and the figures (`experiment::report`, `experiment::demo`: plotters). Without it the
+//! crate is the library alone, as the Python binding (`python/`) uses it.
 
 pub mod c3d;
+#[cfg(feature = "cli")]
 pub mod cli;
+#[cfg(feature = "cli")]
 pub mod commands;
 pub mod error;
 pub mod recording;
@@ -23,6 +29,8 @@ pub use recording::Recording;
 
 // --- readers / writers / parquet / convert (issue 4) ---
 pub mod batch;
+pub mod convert;
+pub mod engine;
 pub mod parquet_io;
 pub mod presets;
 pub mod schema;

@@ -248,13 +248,14 @@ impl MotionMap {
 }
 
 /// `--motion-map MAP|FILE`, shared by `freexo angles`, `train`, `evaluate` and `demo`.
-#[derive(Debug, Clone, Default, clap::Args)]
+#[derive(Debug, Clone, Default)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
 pub struct MotionMapArg {
     /// Motions named by the user: `pattern=motion,…` (e.g. `boire=reach_to_mouth,tete=touch_head`;
     /// a pattern matches trial names containing it, case-insensitively, `*` = anything, the
     /// longest match wins) or a TOML/JSON sidecar file. `angles` records the motion in the
     /// angles metadata; `train`, `evaluate` and `demo` use it over what the files say.
-    #[arg(long, value_name = "MAP|FILE")]
+    #[cfg_attr(feature = "cli", arg(long, value_name = "MAP|FILE"))]
     pub motion_map: Option<String>,
 }
 

@@ -28,7 +28,7 @@ use arrow::array::{
     StringArray, UInt32Array,
 };
 use arrow::buffer::NullBuffer;
-use arrow::datatypes::{Float32Type, Float64Type, Int32Type, SchemaRef, UInt32Type};
+use arrow::datatypes::{Float32Type, Float64Type, Int32Type, Schema, SchemaRef, UInt32Type};
 use parquet::arrow::ArrowWriter;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::basic::{Compression, ZstdLevel};
@@ -356,9 +356,19 @@ pub(crate) fn write_batches_to<W: Write + Send>(
     batches: impl IntoIterator<Item = Result<RecordBatch>>,
     opts: &WriteOptions,
 ) -> Result<()> {
+    // The key-value metadata go into the footer (what DuckDB's `parquet_kv_metadata` and
+    // Spark see) and into the embedded Arrow schema too, which pyarrow and Polars read as the
+    // schema's metadata: every reader sees the same `freexo.*` keys.
+    let mut meta: HashMap<String, String> = table.schema.metadata().into();
+    meta.extend(
+        table
+            .key_values
+            .iter()
+            .filter_map(|k| Some((k.key.clone(), k.value.clone()?))),
+    );
+    let schema = Arc::new(Schema::clone(&table.schema).with_metadata(meta));
     let props = opts.properties(table.key_values, table.dictionary_columns);
-    let mut writer =
-        ArrowWriter::try_new(w, table.schema, Some(props)).map_err(|e| pq_err(path, e))?;
+    let mut writer = ArrowWriter::try_new(w, schema, Some(props)).map_err(|e| pq_err(path, e))?;
     for batch in batches {
         writer.write(&batch?).map_err(|e| pq_err(path, e))?;
     }
@@ -436,8 +446,32 @@ pub fn write_analog_to<W: Write + Send>(
     opts: &WriteOptions,
     path: &Path,
 ) -> Result<()> {
-    let Some(a) = rec.analog.as_ref().filter(|_| has_analog(rec)) else {
+    let Some((kv, batches)) = analog_parts(rec, opts, path)? else {
         return Ok(());
+    };
+    let table = TableSpec {
+        schema: schema::analog(),
+        key_values: kv,
+        dictionary_columns: &ANALOG_DICTIONARY_COLUMNS,
+    };
+    write_batches_to(w, path, table, batches, opts)
+}
+
+/// The analog file's key-value metadata and batches ([`schema::analog`]); `None` when the
+/// recording has no analog channel. Errors (before any batch) when `samples.len()` is not a
+/// multiple of the channel count. What [`write_analog_to`] writes.
+pub fn analog_parts<'a>(
+    rec: &'a Recording,
+    opts: &WriteOptions,
+    path: &'a Path,
+) -> Result<
+    Option<(
+        Vec<KeyValue>,
+        impl Iterator<Item = Result<RecordBatch>> + 'a,
+    )>,
+> {
+    let Some(a) = rec.analog.as_ref().filter(|_| has_analog(rec)) else {
+        return Ok(None);
     };
     if a.samples.len() % a.labels.len() != 0 {
         return Err(Error::Malformed {
@@ -452,12 +486,7 @@ pub fn write_analog_to<W: Write + Send>(
     }
     let mut kv = markers_metadata(rec, opts);
     kv.extend(key_values([(keys::ANALOG_RATE_HZ, a.rate_hz.to_string())]));
-    let table = TableSpec {
-        schema: schema::analog(),
-        key_values: kv,
-        dictionary_columns: &ANALOG_DICTIONARY_COLUMNS,
-    };
-    write_batches_to(w, path, table, analog_batches(a, path), opts)
+    Ok(Some((kv, analog_batches(a, path))))
 }
 
 /// The long analog table of `a` (at least one channel) as Arrow record batches of whole
@@ -535,8 +564,32 @@ pub fn write_rigid_bodies_to<W: Write + Send>(
     opts: &WriteOptions,
     path: &Path,
 ) -> Result<()> {
-    let Some(b) = bodies_of(rec) else {
+    let Some((kv, batches)) = rigid_bodies_parts(rec, opts, path)? else {
         return Ok(());
+    };
+    let table = TableSpec {
+        schema: schema::rigid_bodies(),
+        key_values: kv,
+        dictionary_columns: &RIGID_BODY_DICTIONARY_COLUMNS,
+    };
+    write_batches_to(w, path, table, batches, opts)
+}
+
+/// The rigid-body file's key-value metadata and batches ([`schema::rigid_bodies`]); `None`
+/// when the recording has no rigid body. Errors (before any batch) when the poses are not
+/// `n_frames × n_bodies`. What [`write_rigid_bodies_to`] writes.
+pub fn rigid_bodies_parts<'a>(
+    rec: &'a Recording,
+    opts: &WriteOptions,
+    path: &'a Path,
+) -> Result<
+    Option<(
+        Vec<KeyValue>,
+        impl Iterator<Item = Result<RecordBatch>> + 'a,
+    )>,
+> {
+    let Some(b) = bodies_of(rec) else {
+        return Ok(None);
     };
     let expected = rec.n_frames * b.names.len();
     if b.poses.len() != expected {
@@ -549,12 +602,7 @@ pub fn write_rigid_bodies_to<W: Write + Send>(
     }
     let mut kv = markers_metadata(rec, opts);
     kv.extend(key_values([(keys::BODY_NAMES, json(&b.names))]));
-    let table = TableSpec {
-        schema: schema::rigid_bodies(),
-        key_values: kv,
-        dictionary_columns: &RIGID_BODY_DICTIONARY_COLUMNS,
-    };
-    write_batches_to(w, path, table, rigid_body_batches(rec, b, path), opts)
+    Ok(Some((kv, rigid_body_batches(rec, b, path))))
 }
 
 /// The long rigid-body table as Arrow record batches of whole frames, about 64 Ki rows each.
@@ -750,7 +798,27 @@ pub(crate) fn open(
 /// frame/marker is outside the recording the metadata describes.
 pub fn read_markers(path: &Path) -> Result<Recording> {
     let (builder, meta) = open(path)?;
-    let m = FileMeta { path, map: &meta };
+    let num_rows = builder.metadata().file_metadata().num_rows();
+    let reader = builder.build().map_err(|e| pq_err(path, e))?;
+    recording_from_table(
+        &meta,
+        num_rows,
+        reader.map(|b| b.map_err(|e| pq_err(path, e))),
+        path,
+    )
+}
+
+/// A [`Recording`] from a marker table in memory ([`schema::markers`] columns): the
+/// `freexo.*` key-value metadata `meta` that [`markers_metadata`] wrote, the table's row
+/// count and its batches. What [`read_markers`] does after opening the file; the Python
+/// binding uses it on tables from `freexo.read`. `path` names the table in errors.
+pub fn recording_from_table(
+    meta: &HashMap<String, String>,
+    num_rows: i64,
+    batches: impl IntoIterator<Item = Result<RecordBatch>>,
+    path: &Path,
+) -> Result<Recording> {
+    let m = FileMeta { path, map: meta };
     let bad = |field: &str, value: &str, reason: &str| m.bad(field, value, reason);
     let get = |k: &str| m.get(k);
     let parse_json = |k: &str| -> Result<serde_json::Value> {
@@ -777,7 +845,6 @@ pub fn read_markers(path: &Path) -> Result<Recording> {
     let n_frames = num(keys::N_FRAMES)? as usize;
     let nonempty = |k: &str| get(k).ok().filter(|s| !s.is_empty()).map(str::to_owned);
     let n = labels.len();
-    let num_rows = builder.metadata().file_metadata().num_rows();
     if n_frames.checked_mul(n).and_then(|c| i64::try_from(c).ok()) != Some(num_rows) {
         return Err(bad(
             keys::N_FRAMES,
@@ -793,13 +860,23 @@ pub fn read_markers(path: &Path) -> Result<Recording> {
         .enumerate()
         .map(|(i, l)| (l.as_str(), i))
         .collect();
-    let reader = builder.build().map_err(|e| pq_err(path, e))?;
-    for batch in reader {
-        let batch = batch.map_err(|e| pq_err(path, e))?;
+    for batch in batches {
+        let batch = batch?;
         let col = |name: &str| {
-            batch
+            let c = batch
                 .column_by_name(name)
-                .ok_or_else(|| bad("column", name, "missing from the marker table"))
+                .ok_or_else(|| bad("column", name, "missing from the marker table"))?;
+            // The typed views below need the schema's types (a table from elsewhere may differ).
+            let want = schema::markers();
+            let want = want.field_with_name(name).map(|f| f.data_type().clone());
+            match want {
+                Ok(t) if &t == c.data_type() => Ok(c),
+                _ => Err(bad(
+                    name,
+                    &c.data_type().to_string(),
+                    &format!("expected the marker schema's type {:?}", want.ok()),
+                )),
+            }
         };
         let frame = col("frame")?.as_primitive::<UInt32Type>();
         let marker = col("marker")?.as_dictionary::<Int32Type>();

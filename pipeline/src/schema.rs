@@ -427,3 +427,83 @@ pub fn ik_schema() -> SchemaRef {
     })
     .clone()
 }
+
+// --- distributed engines (issue 13) ---
+
+/// The two Hive partition columns of `freexo convert --partition` (values by
+/// [`crate::convert::partition_value`]), carried as columns by the engines' map steps.
+pub const PARTITION_COLUMNS: [&str; 2] = ["subject", "trial"];
+
+/// The marker rows of the Spark and Ray map steps ([`crate::engine::markers_batches`]):
+/// `path` (the source file, the key of the `recordings` table), the [`markers`] columns, then
+/// `subject` and `trial` (utf8, the partition values). The engines write these two as
+/// `subject=…/trial=…` folders, which gives the dataset of `freexo convert --partition`; the
+/// `path` column keeps apart what the command keeps apart by file name (two sources of one
+/// subject and trial, e.g. the same trial exported as C3D and CSV).
+pub fn engine_markers() -> SchemaRef {
+    static S: OnceLock<SchemaRef> = OnceLock::new();
+    S.get_or_init(|| {
+        let mut fields = vec![Field::new("path", DataType::Utf8, false)];
+        fields.extend(markers().fields().iter().map(|f| f.as_ref().clone()));
+        for c in PARTITION_COLUMNS {
+            fields.push(Field::new(c, DataType::Utf8, false));
+        }
+        Arc::new(Schema::new(fields))
+    })
+    .clone()
+}
+
+/// One row per input file of the Spark and Ray conversions ([`crate::engine::files_batch`]):
+/// `path`, `error` (the message `freexo convert` reports for a file that fails, null when it
+/// converts) and, for a file that converts, what its marker file's metadata holds
+/// ([`keys`]): `sha256`, `format`, `rate_hz` (Hz), `original_units`, `first_frame`,
+/// `n_frames`, `subject`, `trial` (the partition values), `labels`, `events`, `warnings`
+/// (JSON, as in the metadata). Split by the engines into a `recordings` and an `errors`
+/// table.
+pub fn engine_files() -> SchemaRef {
+    static S: OnceLock<SchemaRef> = OnceLock::new();
+    S.get_or_init(|| {
+        let s = |n: &str| Field::new(n, DataType::Utf8, true);
+        Arc::new(Schema::new(vec![
+            Field::new("path", DataType::Utf8, false),
+            s("error"),
+            s("sha256"),
+            s("format"),
+            with_unit(Field::new("rate_hz", DataType::Float64, true), "Hz"),
+            s("original_units"),
+            Field::new("first_frame", DataType::Int64, true),
+            Field::new("n_frames", DataType::Int64, true),
+            s("subject"),
+            s("trial"),
+            s("labels"),
+            s("events"),
+            s("warnings"),
+        ]))
+    })
+    .clone()
+}
+
+/// The angles rows of the Spark and Ray map steps ([`crate::engine::angles_batches`]):
+/// `path` (the source), `error` (null, or the message `freexo angles` reports for the file,
+/// whose other columns are then null), the [`angles`] columns (nullable here), then
+/// `subject` and `trial` (the partition values of the file's markers).
+pub fn engine_angles() -> SchemaRef {
+    static S: OnceLock<SchemaRef> = OnceLock::new();
+    S.get_or_init(|| {
+        let mut fields = vec![
+            Field::new("path", DataType::Utf8, false),
+            Field::new("error", DataType::Utf8, true),
+        ];
+        fields.extend(
+            angles()
+                .fields()
+                .iter()
+                .map(|f| f.as_ref().clone().with_nullable(true)),
+        );
+        for c in PARTITION_COLUMNS {
+            fields.push(Field::new(c, DataType::Utf8, true));
+        }
+        Arc::new(Schema::new(fields))
+    })
+    .clone()
+}

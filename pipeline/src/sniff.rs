@@ -49,6 +49,30 @@ pub fn detect(bytes: &[u8]) -> Option<SourceFormat> {
     }
 }
 
+/// Checks that `bytes` are in the format named `format` (`c3d`, `nexus_csv`, `trc`,
+/// `motive_csv`, `qualisys_tsv`: the names of [`crate::schema::keys::FORMAT`]). The format
+/// is always detected by content; this only turns a mismatch into an error naming the file,
+/// the expected and the detected format.
+pub fn expect_format(bytes: &[u8], path: &Path, format: &str) -> Result<()> {
+    let bad = |reason: String| Error::Malformed {
+        path: path.to_path_buf(),
+        field: "format".into(),
+        value: format.into(),
+        reason,
+    };
+    let want: SourceFormat = serde_json::from_value(serde_json::Value::String(format.into()))
+        .map_err(|_| bad("expected one of c3d, nexus_csv, trc, motive_csv, qualisys_tsv".into()))?;
+    match detect(bytes) {
+        Some(got) if got == want => Ok(()),
+        got => Err(bad(format!(
+            "the content is {}",
+            got.and_then(|g| serde_json::to_value(g).ok())
+                .and_then(|v| v.as_str().map(str::to_owned))
+                .unwrap_or_else(|| "not a recognised mocap format".into())
+        ))),
+    }
+}
+
 /// Options of the readers that a file cannot answer itself (builder style; the defaults
 /// read every format as its vendor's default export).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -313,3 +313,81 @@ fn a_role_on_a_duplicated_label_is_an_error_naming_both_points() {
         "{s}"
     );
 }
+
+/// The same trial exported twice into one folder (C3D and Nexus CSV, as a lab's export often
+/// leaves it): each input gets its own angles file (`trial.c3d.angles.parquet`,
+/// `trial.csv.angles.parquet`), whose metadata names its own source; nothing overwritten.
+#[test]
+fn inputs_sharing_a_stem_keep_their_extension_and_their_own_file() {
+    let synth = Path::new(env!("CARGO_MANIFEST_DIR")).join("../datasets/synthetic");
+    let dir = tempfile::tempdir().unwrap();
+    let session = dir.path().join("session2");
+    std::fs::create_dir(&session).unwrap();
+    for (from, to) in [
+        (
+            "c3d/session2/session2_calibration.c3d",
+            "session2_calibration.c3d",
+        ),
+        (
+            "c3d/session2/session2_touch_head.c3d",
+            "session2_touch_head.c3d",
+        ),
+        (
+            "nexus_csv/session2/session2_touch_head.csv",
+            "session2_touch_head.csv",
+        ),
+    ] {
+        std::fs::copy(synth.join(from), session.join(to)).unwrap();
+    }
+    let out = dir.path().join("out");
+    let found = batch::discover(std::slice::from_ref(&session), accept).unwrap();
+    let cfg = BatchConfig::new("angles", out.clone()).progress(Progress::Quiet);
+    let report = run_inputs(
+        &cfg,
+        &found,
+        &Default::default(),
+        None,
+        &AnglesOptions::default(),
+    );
+    assert_eq!(report.n_failed, 0, "{}", report.summary_table());
+    let mut outputs: Vec<(String, String)> = report
+        .files
+        .iter()
+        .map(|f| {
+            let name = f.outputs[0]
+                .file_name()
+                .unwrap()
+                .to_string_lossy()
+                .into_owned();
+            let t = AnglesTable::read_parquet(&f.outputs[0]).unwrap();
+            let source = t.meta.source.clone();
+            (
+                name,
+                Path::new(&source)
+                    .file_name()
+                    .unwrap()
+                    .to_string_lossy()
+                    .into_owned(),
+            )
+        })
+        .collect();
+    outputs.sort();
+    assert_eq!(
+        outputs,
+        [
+            (
+                "session2_calibration.angles.parquet",
+                "session2_calibration.c3d"
+            ),
+            (
+                "session2_touch_head.c3d.angles.parquet",
+                "session2_touch_head.c3d"
+            ),
+            (
+                "session2_touch_head.csv.angles.parquet",
+                "session2_touch_head.csv"
+            ),
+        ]
+        .map(|(a, b)| (a.to_string(), b.to_string()))
+    );
+}

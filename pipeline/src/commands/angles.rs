@@ -2,7 +2,9 @@
 //! [--side right|left] [--oc x,y,z] [--model FILE] [--gh METHOD] [--fill-gaps MAX_FRAMES]
 //! [--motive-up y|z] [--motion-map MAP|FILE] [--jobs N] [--quiet]`: one angles Parquet
 //! per trial ([`crate::schema::angles`]) at `OUT/<relative dir>/<stem>.angles.parquet`, and
-//! `OUT/angles-report.json`.
+//! `OUT/angles-report.json`. When inputs of one folder share a stem (the same trial exported
+//! as C3D, CSV and TRC) the extension is kept, `<trial>.c3d.angles.parquet`
+//! ([`batch::output_names`], the rule of `freexo convert`): every input has its own file.
 //!
 //! Inputs are marker Parquet files from `freexo convert` or mocap files read directly
 //! (format by content). They are read first, grouped by subject and session (the recording's
@@ -10,7 +12,8 @@
 //! when present, else pooled); then the per-trial tables are computed and written through the
 //! batch engine (rayon, progress, per-file errors, atomic writes).
 
-use crate::angles::{AnglesOptions, GhMethod, MarkerRoles, compute};
+use crate::angles::inputs::compute_inputs;
+use crate::angles::{AnglesOptions, GhMethod};
 use crate::batch::{self, BatchConfig, Input, Outcome};
 use crate::presets::Preset;
 use crate::sniff::ReadOptions;
@@ -86,50 +89,7 @@ pub fn parse_oc(s: &str) -> Result<[f64; 3]> {
     }
 }
 
-/// True for inputs the stage reads: marker Parquet files (not `*.angles.parquet`,
-/// `*.analog.parquet`, `*.truth.parquet`) and mocap files recognised by content.
-pub fn accept(path: &Path) -> bool {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default();
-    if name.ends_with(".parquet") {
-        return !(name.ends_with(".angles.parquet")
-            || name.ends_with(".analog.parquet")
-            || name.ends_with(".truth.parquet"));
-    }
-    crate::commands::convert::looks_like_mocap(path)
-}
-
-/// Reads one input: marker Parquet through [`crate::parquet_io::read_markers`] (already
-/// converted: `opts` do not apply), anything else through [`crate::sniff::read_with`].
-pub fn read_input(path: &Path, opts: &ReadOptions) -> Result<Recording> {
-    if path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("parquet"))
-    {
-        crate::parquet_io::read_markers(path)
-    } else {
-        crate::sniff::read_with(path, opts)
-    }
-}
-
-/// The role map for one recording: the given preset, else ISB, else Plug-in Gait when the
-/// recording has CLAV and no IJ.
-pub fn roles_for(rec: &Recording, preset: Option<&Preset>, side: Side) -> MarkerRoles {
-    if let Some(p) = preset {
-        return MarkerRoles::from_preset(p, side);
-    }
-    let has = |l: &str| rec.labels.iter().any(|x| x == l);
-    let name = if !has("IJ") && has("CLAV") {
-        crate::presets::PLUG_IN_GAIT_UPPER
-    } else {
-        crate::presets::ISB
-    };
-    Preset::builtin(name)
-        .map(|p| MarkerRoles::from_preset(&p, side))
-        .unwrap_or_else(|| MarkerRoles::isb(side))
-}
+pub use crate::angles::inputs::{accept, read_input, roles_for};
 
 /// The GH method a preset prefers ([`Preset::gh`]) and the reason to record; an unknown
 /// method name is an error naming the preset and the value.
@@ -206,51 +166,15 @@ pub fn run_inputs(
     preset: Option<&Preset>,
     base: &AnglesOptions,
 ) -> batch::BatchReport {
-    let side = base.side;
-    let recs: Vec<Result<Recording>> = inputs
+    let recs: Vec<(PathBuf, Result<Recording>)> = inputs
         .par_iter()
-        .map(|i| read_input(&i.path, read))
+        .map(|i| (i.path.clone(), read_input(&i.path, read)))
         .collect();
-    // group the readable inputs by the role map they need
-    let mut results: Vec<Option<Result<crate::angles::AnglesTable>>> =
-        (0..inputs.len()).map(|_| None).collect();
-    let mut by_roles: Vec<(MarkerRoles, Vec<usize>)> = Vec::new();
-    for (i, r) in recs.iter().enumerate() {
-        if let Ok(rec) = r {
-            let roles = roles_for(rec, preset, side);
-            match by_roles.iter_mut().find(|(m, _)| *m == roles) {
-                Some((_, v)) => v.push(i),
-                None => by_roles.push((roles, vec![i])),
-            }
-        }
-    }
-    let mut recs: Vec<Option<Result<Recording>>> = recs.into_iter().map(Some).collect();
-    for (roles, idx) in by_roles {
-        let opts = AnglesOptions {
-            roles,
-            ..base.clone()
-        };
-        let batch_in: Vec<(PathBuf, Recording)> = idx
-            .iter()
-            .filter_map(|&i| match recs[i].take() {
-                Some(Ok(r)) => Some((inputs[i].path.clone(), r)),
-                _ => None,
-            })
-            .collect();
-        for (k, res) in compute(&batch_in, &opts).into_iter().enumerate() {
-            results[idx[k]] = Some(res);
-        }
-    }
+    let results = compute_inputs(recs, preset, base);
+    let names = batch::output_names(inputs, crate::angles::inputs::output_stem);
     let results: Vec<std::sync::Mutex<Option<Result<crate::angles::AnglesTable>>>> = results
         .into_iter()
-        .zip(recs)
-        .map(|(res, rec)| {
-            std::sync::Mutex::new(match (res, rec) {
-                (Some(r), _) => Some(r),
-                (None, Some(Err(e))) => Some(Err(e)),
-                _ => None,
-            })
-        })
+        .map(|r| std::sync::Mutex::new(Some(r)))
         .collect();
     batch::run(cfg, inputs, |input| {
         let i = inputs
@@ -268,16 +192,7 @@ pub fn run_inputs(
                     reason: "not processed".into(),
                 })
             })?;
-        let stem = input
-            .rel
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let stem = stem
-            .strip_suffix(".parquet")
-            .or_else(|| Path::new(&stem).file_stem().and_then(|s| s.to_str()))
-            .unwrap_or(&stem)
-            .to_string();
+        let stem = &names[i];
         let rel_dir = input
             .rel
             .parent()

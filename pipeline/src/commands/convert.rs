@@ -23,6 +23,7 @@
 //! another source (or not by freexo) is never overwritten without `--overwrite`.
 
 use crate::batch::{self, BatchConfig, Input, Outcome};
+use crate::convert::ConvertSettings;
 use crate::parquet_io::{self, WriteOptions};
 use crate::presets::Preset;
 use crate::sniff::ReadOptions;
@@ -104,62 +105,23 @@ impl Config {
         if args.quiet {
             batch = batch.progress(batch::Progress::Quiet);
         }
-        let preset = args.markers.as_deref().map(Preset::from_spec).transpose()?;
-        let settings = serde_json::json!({
-            "motive_up": args.motive_up,
-            "preset": preset,
-        })
-        .to_string();
+        let conv = ConvertSettings::new(args.motive_up, args.markers.as_deref())?;
         Ok(Self {
             batch,
             partition: args.partition,
             overwrite: args.overwrite,
-            preset,
-            write: WriteOptions::new()
+            write: conv
+                .write_options()
                 .zstd_level(args.zstd_level)
-                .fsync(args.fsync)
-                .convert_settings(settings.clone()),
-            read: ReadOptions::new().motive_up(args.motive_up),
-            settings,
+                .fsync(args.fsync),
+            read: conv.read_options(),
+            settings: conv.json(),
+            preset: conv.preset,
         })
     }
 }
 
-/// True for a file whose first bytes look like a supported mocap format.
-pub fn looks_like_mocap(path: &Path) -> bool {
-    use std::io::Read;
-    let mut head = [0u8; 4096];
-    let Ok(mut f) = std::fs::File::open(path) else {
-        return false;
-    };
-    let mut n = 0;
-    while n < head.len() {
-        match f.read(&mut head[n..]) {
-            Ok(0) => break,
-            Ok(k) => n += k,
-            Err(_) => return false,
-        }
-    }
-    // C3D needs 512 bytes to be detected; a shorter file cannot be one.
-    sniff::detect(&head[..n]).is_some()
-}
-
-/// Partition value safe for a folder name.
-fn partition_value(v: Option<&str>) -> String {
-    let v = v
-        .map(str::trim)
-        .filter(|v| !v.is_empty())
-        .unwrap_or("unknown");
-    v.chars()
-        .map(|c| {
-            if matches!(c, '/' | '\\' | '=' | ':' | '\0') {
-                '_'
-            } else {
-                c
-            }
-        })
-        .collect()
-}
+pub use crate::convert::looks_like_mocap;
 
 /// Output file names (without `.parquet`) per input: the stem, or `stem.ext` when another
 /// input of the same relative folder has the same stem. With `partition` the folders are not
@@ -168,32 +130,11 @@ fn partition_value(v: Option<&str>) -> String {
 /// (`session1__walk`).
 fn output_names(inputs: &[Input], partition: bool) -> Vec<String> {
     let dir = |i: &Input| i.rel.parent().map(Path::to_path_buf).unwrap_or_default();
-    let key = |i: &Input| {
-        let stem = i
-            .rel
-            .file_stem()
+    let names = batch::output_names(inputs, |rel| {
+        rel.file_stem()
             .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        (dir(i), stem)
-    };
-    let mut count: HashMap<(PathBuf, String), usize> = HashMap::new();
-    for i in inputs {
-        *count.entry(key(i)).or_default() += 1;
-    }
-    let names: Vec<String> = inputs
-        .iter()
-        .map(|i| {
-            let k = key(i);
-            if count[&k] > 1 {
-                i.rel
-                    .file_name()
-                    .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or(k.1)
-            } else {
-                k.1
-            }
-        })
-        .collect();
+            .unwrap_or_default()
+    });
     if !partition {
         return names;
     }
@@ -348,11 +289,7 @@ fn convert_one(cfg: &Config, input: &Input, plan: &Plan, claims: &Claims) -> Res
     }
     let rec = sniff::parse_bytes_with(&bytes, &input.path, &cfg.read)?;
     let (markers_path, analog_path, bodies_path) = if cfg.partition {
-        let part = PathBuf::from(format!(
-            "subject={}",
-            partition_value(rec.subject.as_deref())
-        ))
-        .join(format!("trial={}", partition_value(rec.trial.as_deref())));
+        let part = crate::convert::partition_dir(&rec);
         let table = |t: &str| out.join(t).join(&part).join(format!("{name}.parquet"));
         let (m, a, r) = (table("markers"), table("analog"), table("rigid_bodies"));
         claims
@@ -366,16 +303,8 @@ fn convert_one(cfg: &Config, input: &Input, plan: &Plan, claims: &Claims) -> Res
         let [m, a, r] = FLAT_SUFFIXES.map(flat);
         (m, a, r)
     };
-    let opts = cfg
-        .write
-        .clone()
-        .source(input.path.display().to_string(), sha)
-        .preset(
-            cfg.preset
-                .as_ref()
-                .map(|p| p.resolve(&rec, &input.path))
-                .transpose()?,
-        );
+    let opts =
+        crate::convert::source_options(&cfg.write, &input.path, sha, cfg.preset.as_ref(), &rec)?;
     // Analog and rigid bodies first: the markers file (the one the sha check looks at) lands
     // last, so an interrupted file is redone on the next run.
     let mut outputs = Vec::new();

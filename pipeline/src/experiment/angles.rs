@@ -103,6 +103,27 @@ impl AnglesTrial {
         Self::from_table(&t)
     }
 
+    /// Builds from an angles table in memory (one batch, e.g. [`crate::angles::AnglesTable::to_arrow`]'s,
+    /// or the concatenation of a table's batches). The trial is named as `freexo angles`
+    /// names its file: `<stem>.angles.parquet` beside the source recorded in the
+    /// [`schema::ANGLES_METADATA_KEY`] metadata (`table.angles.parquet` without it).
+    pub fn from_batch(batch: arrow::array::RecordBatch) -> Result<AnglesTrial> {
+        let source = batch
+            .schema_ref()
+            .metadata()
+            .get(schema::ANGLES_METADATA_KEY)
+            .and_then(|j| serde_json::from_str::<serde_json::Value>(j).ok())
+            .and_then(|v| v.get("source")?.as_str().map(PathBuf::from))
+            .unwrap_or_else(|| PathBuf::from("table"));
+        let stem = crate::angles::inputs::output_stem(&source);
+        let path = source.with_file_name(format!("{stem}.angles.parquet"));
+        Self::from_table(&Table {
+            path,
+            schema: batch.schema(),
+            batch,
+        })
+    }
+
     /// Builds from a read table.
     pub fn from_table(t: &Table) -> Result<AnglesTrial> {
         let path = &t.path;

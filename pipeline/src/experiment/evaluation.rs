@@ -3,9 +3,9 @@
 
 use super::angles::AnglesTrial;
 use super::frames::{EvaluateSummary, PredictionFrames, SUMMARY_VERSION, Score, ScoreRow};
-use super::model_file::GirdleModel;
+use super::model_file::{GirdleModel, Predictor};
 use crate::{Error, Result};
-use freexo_core::{Butterworth, GirdlePredictor};
+use freexo_core::Butterworth;
 
 /// Zero-phase low-pass of a series with gaps: each contiguous run of finite samples longer
 /// than the filter's padding is filtered on its own; shorter runs and NaNs are left as they are.
@@ -39,14 +39,8 @@ pub fn predict_trial(
         path: trial.path.clone(),
         source,
     };
-    let mls = model
-        .mlssvr
-        .predict_girdle_batch(&trial.humerus)
-        .map_err(core)?;
-    let poly = model
-        .polynomial
-        .predict_girdle_batch(&trial.humerus)
-        .map_err(core)?;
+    let mls = model.predict(Predictor::MlsSvr, &trial.humerus, &trial.path)?;
+    let poly = model.predict(Predictor::Polynomial, &trial.humerus, &trial.path)?;
     let col = |v: &[[f64; 2]], k: usize| -> Vec<f64> { v.iter().map(|r| r[k]).collect() };
     let mut p = PredictionFrames {
         trial: trial.trial.clone(),

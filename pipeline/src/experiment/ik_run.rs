@@ -36,7 +36,8 @@ use freexo_core::{Butterworth, Data, GirdlePredictor, KinematicModel, forward_ki
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 
 /// Which solvers to run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum SolverChoice {
     /// CTPPG-IK only.
     Ctppg,
@@ -44,6 +45,22 @@ pub enum SolverChoice {
     Jik,
     /// Both (the paper's comparison).
     Both,
+}
+
+impl std::str::FromStr for SolverChoice {
+    type Err = String;
+
+    /// `ctppg`, `jik` or `both`, as `freexo ik --solver` takes them.
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "ctppg" => Ok(SolverChoice::Ctppg),
+            "jik" => Ok(SolverChoice::Jik),
+            "both" => Ok(SolverChoice::Both),
+            _ => Err(format!(
+                "solver = {s:?}: expected \"ctppg\", \"jik\" or \"both\""
+            )),
+        }
+    }
 }
 
 /// The controller tick, s (the FMU's 1 ms).

@@ -169,6 +169,19 @@ pub fn nullable_f64(values: &[f64]) -> ArrayRef {
     ))
 }
 
+/// A name usable in a file name: ASCII alphanumerics, `-` and `_`, others as `_`.
+pub fn file_safe(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
 /// Writes one batch to `path` atomically as Parquet (the crate's one writer: zstd level 3,
 /// temp file + rename). The table's kind ([`schema::KIND_KEY`] in the batch's schema
 /// metadata) picks the dictionary-encoded columns: the label columns of the predictions and

@@ -343,7 +343,7 @@ pub fn write_mcap(inputs: &[PathBuf], out: &Path) -> Result<McapSummary> {
     for p in inputs {
         for mut t in topics_of(p)? {
             if topics.iter().any(|o| o.topic == t.topic) {
-                t.topic = format!("/{}{}", super::report::file_safe(&trial_name(p)), t.topic);
+                t.topic = format!("/{}{}", super::io::file_safe(&trial_name(p)), t.topic);
             }
             topics.push(t);
         }

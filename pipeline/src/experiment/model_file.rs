@@ -4,7 +4,7 @@
 //! baseline, the zero-phase filter setting for offline predictions and the training record.
 
 use crate::{Error, Result};
-use freexo_core::{MlsSvrModel, PolyBaseline};
+use freexo_core::{GirdlePredictor, MlsSvrModel, PolyBaseline};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -77,6 +77,30 @@ pub struct GirdleModel {
     pub doc: ModelDocument,
 }
 
+/// Which of a model file's two predictors to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Predictor {
+    /// The MLS-SVR predictor (the paper's model).
+    MlsSvr,
+    /// The polynomial baseline (Eq. 19–20).
+    Polynomial,
+}
+
+impl std::str::FromStr for Predictor {
+    type Err = String;
+
+    /// `mlssvr` or `polynomial`.
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "mlssvr" | "mls-svr" | "mls_svr" => Ok(Predictor::MlsSvr),
+            "polynomial" | "poly" => Ok(Predictor::Polynomial),
+            _ => Err(format!(
+                "predictor = {s:?}: expected \"mlssvr\" or \"polynomial\""
+            )),
+        }
+    }
+}
+
 fn model_err(path: &Path, field: &str, value: String, reason: String) -> Error {
     Error::Malformed {
         path: path.to_path_buf(),
@@ -115,6 +139,24 @@ impl GirdleModel {
         })
     }
 
+    /// Girdle angles `[φed, φpr]` (rad) predicted from humerus angles `[φpo, φaz]` (rad)
+    /// by `predictor`, unfiltered, one per input row; `path` names the data in errors.
+    pub fn predict(
+        &self,
+        predictor: Predictor,
+        humerus_rad: &[[f64; 2]],
+        path: &Path,
+    ) -> Result<Vec<[f64; 2]>> {
+        match predictor {
+            Predictor::MlsSvr => self.mlssvr.predict_girdle_batch(humerus_rad),
+            Predictor::Polynomial => self.polynomial.predict_girdle_batch(humerus_rad),
+        }
+        .map_err(|source| Error::Core {
+            path: path.to_path_buf(),
+            source,
+        })
+    }
+
     /// Pretty JSON of the document.
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(&self.doc).expect("serialisable")
@@ -123,11 +165,13 @@ impl GirdleModel {
     /// Reads a model file: checks `format` and `version` first (clear error for another
     /// version), then the embedded MLS-SVR document (the core's checks).
     pub fn read(path: &Path) -> Result<GirdleModel> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        // Bytes, not a string: a file that is not UTF-8 (a Parquet file given by mistake) is a
+        // JSON error naming the file, like any other content that is not a model.
+        let bytes = std::fs::read(path).map_err(|source| Error::Io {
             path: path.to_path_buf(),
             source,
         })?;
-        let v: serde_json::Value = serde_json::from_str(&text)
+        let v: serde_json::Value = serde_json::from_slice(&bytes)
             .map_err(|e| model_err(path, "json", format!("line {}", e.line()), e.to_string()))?;
         let format = v
             .get("format")

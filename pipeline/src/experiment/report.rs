@@ -11,6 +11,7 @@
 //! - Fig. 11: θ̂1 − θ1 and θ̂2 − θ2 over time for CTPPG-IK and J-IK (each on its own scale).
 
 use super::frames::{EvaluateSummary, IkFrames, IkSummary, PredictionFrames, ScoreRow};
+pub use super::io::file_safe;
 use super::io::{Table, write_bytes};
 use super::tables::{self, TextTable, html_escape};
 use crate::schema;
@@ -611,19 +612,6 @@ pub fn fig11(ctppg: &IkFrames, jik: &IkFrames) -> Figure {
             panel(jik, "J-IK", colors::RED, 1),
         ],
     }
-}
-
-/// A name usable in a file name: ASCII alphanumerics, `-` and `_`, others as `_`.
-pub fn file_safe(s: &str) -> String {
-    s.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
 }
 
 /// What `freexo report` produced.

@@ -10,7 +10,8 @@ use freexo_core::{GirdlePredictor, PolyBaseline};
 use std::path::Path;
 
 /// How cross-validation folds are made.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum CvKind {
     /// Leave one trial out (contiguous time blocks when there is a single trial). Default.
     Grouped,

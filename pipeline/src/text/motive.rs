@@ -54,7 +54,8 @@ use crate::{Recording, Result};
 use std::path::Path;
 
 /// The up axis of a Motive CSV export (the file does not say; the user does).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum MotiveUp {
     /// Motive's default Y-up axes: rotated to the lab's Z-up, `(x, y, z) → (x, −z, y)`.
@@ -62,6 +63,19 @@ pub enum MotiveUp {
     Y,
     /// Already Z-up (e.g. Motive's "Measurement" axis convention): axes kept as they are.
     Z,
+}
+
+impl std::str::FromStr for MotiveUp {
+    type Err = String;
+
+    /// `y` or `z` (case-insensitive), as `freexo convert --motive-up` takes it.
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "y" => Ok(MotiveUp::Y),
+            "z" => Ok(MotiveUp::Z),
+            _ => Err(format!("motive_up = {s:?}: expected \"y\" or \"z\"")),
+        }
+    }
 }
 
 impl MotiveUp {

@@ -1,0 +1,306 @@
+//! The map steps that Spark (`mapInArrow`) and Ray Data (`map_batches`) run over a batch of
+//! files read by their binary-file sources (one path column, one content column): Arrow in,
+//! Arrow out, per file exactly what `freexo convert` does ([`crate::convert`]).
+//!
+//! - [`markers_batches`]: the marker rows of every file that converts, with its `path` and
+//!   its `subject` and `trial` partition values ([`schema::engine_markers`]);
+//! - [`files_batch`]: one row per file, its recording metadata or its error message
+//!   ([`schema::engine_files`]).
+//!
+//! One bad file never fails the batch: it gives no marker row and an `error` row.
+
+use crate::convert::{self, ConvertSettings, Source};
+use crate::schema::{self, keys};
+use crate::{Error, Result, batch};
+use arrow::array::{
+    Array, ArrayRef, AsArray, Float64Builder, Int64Builder, RecordBatch, StringArray, StringBuilder,
+};
+use arrow::datatypes::DataType;
+use std::path::Path;
+use std::sync::Arc;
+
+/// The two input columns as utf8 and large binary: `paths` utf8 (or large utf8), `contents`
+/// binary (or large binary) of the same length; errors name the column and its type.
+fn columns(paths: &ArrayRef, contents: &ArrayRef) -> Result<(ArrayRef, ArrayRef)> {
+    let bad = |field: &str, dt: &DataType, want: &str| Error::Malformed {
+        path: "<batch>".into(),
+        field: field.into(),
+        value: dt.to_string(),
+        reason: format!("expected {want}"),
+    };
+    if !matches!(paths.data_type(), DataType::Utf8 | DataType::LargeUtf8) {
+        return Err(bad("path column", paths.data_type(), "utf8"));
+    }
+    if !matches!(
+        contents.data_type(),
+        DataType::Binary | DataType::LargeBinary
+    ) {
+        return Err(bad("content column", contents.data_type(), "binary"));
+    }
+    if paths.len() != contents.len() {
+        return Err(bad(
+            "content column",
+            contents.data_type(),
+            &format!("{} rows, as many as the path column", paths.len()),
+        ));
+    }
+    let cast = |a: &ArrayRef, t: &DataType| {
+        arrow::compute::cast(a, t).map_err(|e| crate::parquet_io::pq_err(Path::new("<batch>"), e))
+    };
+    Ok((
+        cast(paths, &DataType::Utf8)?,
+        cast(contents, &DataType::LargeBinary)?,
+    ))
+}
+
+/// Parses every row: `(path, result)` in row order; `Ok(None)` for a file that is not a
+/// recording by its first bytes ([`convert::is_mocap`]: `freexo convert` does not take it
+/// as an input either).
+fn parse_all(
+    paths: &ArrayRef,
+    contents: &ArrayRef,
+    settings: &ConvertSettings,
+) -> Result<Vec<(String, Result<Option<Source>>)>> {
+    let (p, c) = columns(paths, contents)?;
+    let p = p.as_string::<i32>();
+    let c = c.as_binary::<i64>();
+    Ok((0..p.len())
+        .map(|i| {
+            let path = p.value(i).to_string();
+            let res = if c.is_null(i) {
+                Err(Error::Malformed {
+                    path: path.clone().into(),
+                    field: "content".into(),
+                    value: "null".into(),
+                    reason: "the engine passed no bytes for this file".into(),
+                })
+            } else if !convert::is_mocap(c.value(i)) {
+                Ok(None)
+            } else {
+                convert::parse_source(c.value(i), Path::new(&path), settings).map(Some)
+            };
+            (path, res)
+        })
+        .collect())
+}
+
+/// The marker rows ([`schema::engine_markers`]) of every file of the batch that converts,
+/// one Arrow batch per source batch (about 64 Ki rows each); a file that fails gives none
+/// (its error is in [`files_batch`]). The rows and their order are those of the file
+/// `freexo convert` writes; `subject` and `trial` are its `--partition` values.
+pub fn markers_batches(
+    paths: &ArrayRef,
+    contents: &ArrayRef,
+    settings: &ConvertSettings,
+) -> Result<Vec<RecordBatch>> {
+    let mut out = Vec::new();
+    for (path, res) in parse_all(paths, contents, settings)? {
+        let Ok(Some(src)) = res else { continue };
+        let (_, batches) = convert::markers_table(&src)?;
+        let part = |v: Option<&str>| convert::partition_value(v);
+        let (subject, trial) = (
+            part(src.rec.subject.as_deref()),
+            part(src.rec.trial.as_deref()),
+        );
+        for b in batches {
+            let n = b.num_rows();
+            let mut cols: Vec<ArrayRef> = vec![Arc::new(StringArray::from_iter_values(
+                std::iter::repeat_n(&path, n),
+            ))];
+            cols.extend(b.columns().iter().cloned());
+            for v in [&subject, &trial] {
+                cols.push(Arc::new(StringArray::from_iter_values(
+                    std::iter::repeat_n(v, n),
+                )));
+            }
+            out.push(
+                RecordBatch::try_new(schema::engine_markers(), cols)
+                    .map_err(|e| crate::parquet_io::pq_err(&src.path, e))?,
+            );
+        }
+    }
+    Ok(out)
+}
+
+/// One row per file of the batch ([`schema::engine_files`]): its recording metadata (the
+/// values `freexo convert` writes under [`keys`]), or its error message as the command's
+/// report gives it ([`batch::file_message`]).
+pub fn files_batch(
+    paths: &ArrayRef,
+    contents: &ArrayRef,
+    settings: &ConvertSettings,
+) -> Result<RecordBatch> {
+    let parsed = parse_all(paths, contents, settings)?;
+    let n = parsed.len();
+    let mut path = StringBuilder::new();
+    let mut error = StringBuilder::new();
+    // sha256, format, original_units, subject, trial, labels, events, warnings
+    let mut strings: [StringBuilder; 8] = std::array::from_fn(|_| StringBuilder::new());
+    let mut rate = Float64Builder::with_capacity(n);
+    let mut first = Int64Builder::with_capacity(n);
+    let mut frames = Int64Builder::with_capacity(n);
+    for (p, res) in &parsed {
+        let src = match res {
+            Ok(None) => continue,
+            Ok(Some(src)) => Ok(src),
+            Err(e) => Err(e),
+        };
+        path.append_value(p);
+        match src {
+            Err(e) => {
+                error.append_value(batch::file_message(e, Path::new(p)));
+                strings.iter_mut().for_each(|s| s.append_null());
+                rate.append_null();
+                first.append_null();
+                frames.append_null();
+            }
+            Ok(src) => {
+                error.append_null();
+                let kv: std::collections::HashMap<String, String> =
+                    crate::parquet_io::markers_metadata(&src.rec, &src.write)
+                        .into_iter()
+                        .filter_map(|k| Some((k.key, k.value?)))
+                        .collect();
+                let get = |k: &str| kv.get(k).cloned().unwrap_or_default();
+                let part = |v: Option<&str>| convert::partition_value(v);
+                let values = [
+                    get(keys::SOURCE_SHA256),
+                    get(keys::FORMAT),
+                    get(keys::ORIGINAL_UNITS),
+                    part(src.rec.subject.as_deref()),
+                    part(src.rec.trial.as_deref()),
+                    get(keys::MARKER_LABELS),
+                    get(keys::EVENTS),
+                    get(keys::WARNINGS),
+                ];
+                for (s, v) in strings.iter_mut().zip(values) {
+                    s.append_value(v);
+                }
+                rate.append_value(src.rec.rate_hz);
+                first.append_value(i64::from(src.rec.first_frame));
+                frames.append_value(src.rec.n_frames as i64);
+            }
+        }
+    }
+    let [sha, format, units, subject, trial, labels, events, warnings] =
+        strings.map(|mut b| Arc::new(b.finish()) as ArrayRef);
+    let cols: Vec<ArrayRef> = vec![
+        Arc::new(path.finish()),
+        Arc::new(error.finish()),
+        sha,
+        format,
+        Arc::new(rate.finish()),
+        units,
+        Arc::new(first.finish()),
+        Arc::new(frames.finish()),
+        subject,
+        trial,
+        labels,
+        events,
+        warnings,
+    ];
+    RecordBatch::try_new(schema::engine_files(), cols)
+        .map_err(|e| crate::parquet_io::pq_err(Path::new("<batch>"), e))
+}
+
+/// The (subject, session) of every row that converts, aligned with the input rows (null
+/// for a file that fails or is not a recording): the key by which the engines group files
+/// before [`angles_batches`], the same by which `freexo angles` fits `Oc`
+/// ([`crate::angles::session_key`]).
+pub fn session_keys(
+    paths: &ArrayRef,
+    contents: &ArrayRef,
+    settings: &ConvertSettings,
+) -> Result<RecordBatch> {
+    let mut subject = StringBuilder::new();
+    let mut session = StringBuilder::new();
+    for (p, res) in parse_all(paths, contents, settings)? {
+        match res {
+            Ok(Some(src)) => {
+                let (s, k) = crate::angles::session_key(&src.rec, Path::new(&p));
+                subject.append_value(s);
+                session.append_value(k);
+            }
+            _ => {
+                subject.append_null();
+                session.append_null();
+            }
+        }
+    }
+    RecordBatch::try_from_iter([
+        ("subject", Arc::new(subject.finish()) as ArrayRef),
+        ("session", Arc::new(session.finish()) as ArrayRef),
+    ])
+    .map_err(|e| crate::parquet_io::pq_err(Path::new("<batch>"), e))
+}
+
+/// `freexo angles` on the files of one or more whole sessions (all of a session's files must
+/// be in the batch: `Oc` is fitted over them): rows of [`schema::engine_angles`], per file
+/// its angles table (error null) or one row with its error message (as the command's report
+/// gives it) and null angles. `preset` and `base` are the command's settings.
+pub fn angles_batches(
+    paths: &ArrayRef,
+    contents: &ArrayRef,
+    settings: &ConvertSettings,
+    preset: Option<&crate::presets::Preset>,
+    base: &crate::angles::AnglesOptions,
+) -> Result<Vec<RecordBatch>> {
+    let parsed = parse_all(paths, contents, settings)?;
+    let mut parts = Vec::new();
+    let mut inputs: Vec<(std::path::PathBuf, Result<crate::Recording>)> = Vec::new();
+    for (p, res) in parsed {
+        let Some(res) = res.transpose() else { continue };
+        let part = res.as_ref().ok().map(|s| {
+            let v = |v: Option<&str>| convert::partition_value(v);
+            (v(s.rec.subject.as_deref()), v(s.rec.trial.as_deref()))
+        });
+        parts.push(part);
+        inputs.push((p.clone().into(), res.map(|s| s.rec)));
+    }
+    let names: Vec<std::path::PathBuf> = inputs.iter().map(|(p, _)| p).cloned().collect();
+    let tables = crate::angles::inputs::compute_inputs(inputs, preset, base);
+    let schema = schema::engine_angles();
+    let err = |p: &Path, e| crate::parquet_io::pq_err(p, e);
+    let mut out = Vec::new();
+    for ((path, table), part) in names.iter().zip(tables).zip(parts) {
+        let path_s = path.display().to_string();
+        let batch = match (table, part) {
+            (Ok(t), Some((subject, trial))) => {
+                let b = t.to_record_batch()?;
+                let n = b.num_rows();
+                let mut cols: Vec<ArrayRef> = vec![
+                    Arc::new(StringArray::from_iter_values(std::iter::repeat_n(
+                        &path_s, n,
+                    ))),
+                    arrow::array::new_null_array(&DataType::Utf8, n),
+                ];
+                cols.extend(b.columns().iter().cloned());
+                for v in [&subject, &trial] {
+                    cols.push(Arc::new(StringArray::from_iter_values(
+                        std::iter::repeat_n(v, n),
+                    )));
+                }
+                RecordBatch::try_new(schema.clone(), cols).map_err(|e| err(path, e))?
+            }
+            (res, part) => {
+                let message = match res {
+                    Err(e) => batch::file_message(&e, path),
+                    Ok(_) => "no partition values".into(),
+                };
+                let mut cols: Vec<ArrayRef> = vec![
+                    Arc::new(StringArray::from(vec![path_s.clone()])),
+                    Arc::new(StringArray::from(vec![message])),
+                ];
+                for f in &schema.fields()[2..schema.fields().len() - 2] {
+                    cols.push(arrow::array::new_null_array(f.data_type(), 1));
+                }
+                let (s, t) = part.unzip();
+                cols.push(Arc::new(StringArray::from(vec![s])));
+                cols.push(Arc::new(StringArray::from(vec![t])));
+                RecordBatch::try_new(schema.clone(), cols).map_err(|e| err(path, e))?
+            }
+        };
+        out.push(batch);
+    }
+    Ok(out)
+}

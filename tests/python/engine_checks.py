@@ -1,0 +1,160 @@
+"""Checks shared by test_spark.py and test_ray.py: an engine's output of
+`convert REAL SYNTHETIC -o OUT --angles` against `freexo convert --partition` and
+`freexo angles` of the same files."""
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.dataset as ds
+import pyarrow.parquet as pq
+
+ROOT = Path(__file__).resolve().parents[2]
+BIN = Path(os.environ.get("FREEXO_BIN", ROOT / "target" / "release" / "freexo"))
+REAL = ROOT.parent / "shared" / "datasets" / "real"
+SYNTHETIC = ROOT / "datasets" / "synthetic"
+HIVE = ds.partitioning(pa.schema([("subject", pa.string()), ("trial", pa.string())]), flavor="hive")
+SORT = ["subject", "trial", "frame", "marker"]
+
+
+def inputs():
+    return [p for p in (REAL, SYNTHETIC) if p.is_dir()]
+
+
+def local(path: str) -> str:
+    """An engine's `file:` URI as the plain path the CLI reports."""
+    for prefix in ("file://", "file:"):
+        if path.startswith(prefix):
+            return path[len(prefix):]
+    return path
+
+
+def cli_reference(out: Path):
+    """`freexo convert --partition` and `freexo angles` of the inputs, into `out`."""
+    for args in (
+        ["convert", *inputs(), "-o", out / "convert", "--partition", "--quiet"],
+        ["angles", *inputs(), "-o", out / "angles", "--quiet"],
+    ):
+        r = subprocess.run([str(BIN), *map(str, args)], capture_output=True, text=True)
+        assert r.returncode in (0, 1), r.stderr
+    return {
+        "convert": json.loads((out / "convert" / "convert-report.json").read_text()),
+        "angles": json.loads((out / "angles" / "angles-report.json").read_text()),
+    }
+
+
+def hive(path: Path) -> pa.Table:
+    return ds.dataset(path, format="parquet", partitioning=HIVE).to_table()
+
+
+def plain(t: pa.Table) -> pa.Table:
+    """Engine-neutral types: frame int64, dictionaries decoded."""
+    cols = []
+    for name in t.column_names:
+        c = t[name]
+        if pa.types.is_dictionary(c.type):
+            c = pc.cast(c, c.type.value_type)
+        if name == "frame":
+            c = pc.cast(c, pa.int64())
+        cols.append(c)
+    return pa.table(cols, names=t.column_names)
+
+
+def sorted_rows(t: pa.Table, columns) -> pa.Table:
+    t = plain(t).select(columns)
+    keys = SORT + [c for c in columns if c not in SORT]
+    return t.sort_by([(k, "ascending") for k in keys])
+
+
+def cli_markers(root: Path) -> pa.Table:
+    """The CLI's partitioned markers dataset with each file's source as a `path` column
+    (the command keys sources by file name; the engines by this column)."""
+    parts = []
+    for f in sorted(root.rglob("*.parquet")):
+        t = pq.read_table(f)
+        source = t.schema.metadata[b"freexo.source_path"].decode()
+        trial_dir, subject_dir = f.parent.name, f.parent.parent.name
+        n = t.num_rows
+        t = t.append_column("subject", pa.array([subject_dir.split("=", 1)[1]] * n))
+        t = t.append_column("trial", pa.array([trial_dir.split("=", 1)[1]] * n))
+        parts.append(plain(t).append_column("path", pa.array([source] * n)).replace_schema_metadata())
+    return pa.concat_tables(parts)
+
+
+def check_markers(engine_out: Path, ref_out: Path):
+    """The engine's markers dataset has the CLI's columns plus `path` and, per source, its
+    rows (every source's rows apart: keys (path, frame, marker) unique)."""
+    ours = plain(hive(engine_out / "markers"))
+    ours = ours.set_column(ours.column_names.index("path"), "path", pa.array([local(p) for p in ours["path"].to_pylist()]))
+    theirs = cli_markers(ref_out / "convert" / "markers")
+    assert sorted(ours.column_names) == sorted(theirs.column_names)
+    cols = theirs.column_names
+    keys = [("path", "ascending"), ("frame", "ascending"), ("marker", "ascending")]
+    a, b = ours.select(cols).sort_by(keys), theirs.select(cols).sort_by(keys)
+    assert a.num_rows == b.num_rows > 0
+    n_keys = a.group_by(["path", "frame", "marker"]).aggregate([]).num_rows
+    assert n_keys == a.num_rows, "(path, frame, marker) repeats"
+    assert a.equals(b)
+    return a.num_rows
+
+
+def check_recordings_and_errors(engine_out: Path, report):
+    ok = {f["input"]: f for f in report["files"] if f["status"] == "ok"}
+    failed = {f["input"]: f["message"] for f in report["files"] if f["status"] == "failed"}
+    errors = pq.read_table(engine_out / "errors").to_pylist()
+    assert {local(e["path"]): e["message"] for e in errors} == failed
+    recs = pq.read_table(engine_out / "recordings").to_pylist()
+    assert sorted(local(r["path"]) for r in recs) == sorted(ok)
+    for r in recs:
+        meta = pq.read_schema(ok[local(r["path"])]["outputs"][0]).metadata
+        for col, key in [
+            ("sha256", "source_sha256"),
+            ("format", "format"),
+            ("labels", "marker_labels"),
+            ("events", "events"),
+            ("warnings", "warnings"),
+            ("original_units", "original_units"),
+        ]:
+            assert r[col] == meta[f"freexo.{key}".encode()].decode(), (r["path"], col)
+        assert r["rate_hz"] == float(meta[b"freexo.rate_hz"])
+        assert r["n_frames"] == int(meta[b"freexo.n_frames"])
+    return len(recs), len(errors)
+
+
+def check_angles(engine_out: Path, ref_out: Path, report, convert_report):
+    """Per source, the engine's angles rows equal `freexo angles`' file to 1e-12 rad; the
+    files whose angles fail are in `angles_errors` with the CLI's message (those that do not
+    even convert are in `errors` only)."""
+    ours = plain(hive(engine_out / "angles"))
+    paths = pc.cast(ours["path"], pa.string()).to_pylist()
+    by_path = {}
+    for i, p in enumerate(paths):
+        by_path.setdefault(local(p), []).append(i)
+    n = 0
+    for f in (f for f in report["files"] if f["status"] == "ok"):
+        theirs = pq.read_table(f["outputs"][0])
+        source = json.loads(theirs.schema.metadata[b"freexo.angles"])["source"]
+        mine = ours.take(by_path.pop(source)).sort_by("frame")
+        assert mine.num_rows == theirs.num_rows, source
+        for name in theirs.column_names:
+            x, y = mine[name].to_numpy(zero_copy_only=False), theirs[name].to_numpy(zero_copy_only=False)
+            if x.dtype.kind == "f" or y.dtype.kind == "f":
+                np.testing.assert_allclose(
+                    x.astype(float), y.astype(float), rtol=0, atol=1e-12, equal_nan=True, err_msg=f"{source} {name}"
+                )
+            else:
+                np.testing.assert_array_equal(x, y, err_msg=f"{source} {name}")
+        n += mine.num_rows
+    assert not by_path, sorted(by_path)
+    unreadable = {f["input"] for f in convert_report["files"] if f["status"] == "failed"}
+    failed = {
+        f["input"]: f["message"]
+        for f in report["files"]
+        if f["status"] == "failed" and f["input"] not in unreadable
+    }
+    errors = pq.read_table(engine_out / "angles_errors").to_pylist()
+    assert {local(e["path"]): e["message"] for e in errors} == failed
+    return n

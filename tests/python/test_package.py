@@ -1,0 +1,215 @@
+"""The `freexo` Python package (python/, built by scripts/setup.sh) against the `freexo` CLI.
+
+- `freexo.read` / `freexo.read_analog` equal the Parquet files `freexo convert` writes (rows,
+  schema with field metadata, key/value metadata) on every file of ../shared/datasets/real
+  and of the committed synthetic sample (datasets/synthetic) that converts; the files that
+  fail raise `FreexoError` with the CLI's message;
+- `freexo.angles` equals `freexo angles` on the synthetic session 2 (tables and metadata);
+- `GirdleModel.predict` equals `freexo evaluate --no-filter`; `freexo.ik` equals `freexo ik`.
+"""
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+import pytest
+
+freexo = pytest.importorskip("freexo", reason="the freexo package: run scripts/setup.sh")
+
+ROOT = Path(__file__).resolve().parents[2]
+BIN = Path(os.environ.get("FREEXO_BIN", ROOT / "target" / "release" / "freexo"))
+REAL = ROOT.parent / "shared" / "datasets" / "real"
+SYNTHETIC = ROOT / "datasets" / "synthetic"
+SESSION2 = SYNTHETIC / "c3d" / "session2"
+MODEL = ROOT / "fmu" / "resources" / "girdle-model.json"
+
+
+def cli(*args):
+    r = subprocess.run([str(BIN), *map(str, args)], capture_output=True, text=True)
+    return r
+
+
+def converted(tmp_path_factory, name, inputs):
+    """(output dir, convert-report.json) of `freexo convert INPUTS -o OUT`."""
+    assert BIN.exists(), f"{BIN} missing: `cargo build --release -p freexo-pipeline`"
+    out = tmp_path_factory.mktemp(name)
+    r = cli("convert", *inputs, "-o", out, "--quiet")
+    assert r.returncode in (0, 1), r.stderr
+    return out, json.loads((out / "convert-report.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def real(tmp_path_factory):
+    if not REAL.is_dir():
+        pytest.skip(f"{REAL} absent: the shared real-data set is not here")
+    return converted(tmp_path_factory, "real", [REAL])
+
+
+@pytest.fixture(scope="module")
+def synthetic(tmp_path_factory):
+    return converted(tmp_path_factory, "synthetic", [SYNTHETIC])
+
+
+def decoded(t: pa.Table) -> pa.Table:
+    """`t` with every dictionary column cast to its value type."""
+    cols = [
+        pc.cast(c, c.type.value_type) if pa.types.is_dictionary(c.type) else c for c in t.columns
+    ]
+    return pa.table(cols, names=t.column_names)
+
+
+def same_table(ours: pa.Table, path: Path):
+    """`ours` equals the CLI's Parquet file: rows, schema (with field metadata) and the
+    key/value metadata."""
+    theirs = pq.read_table(path)
+    assert ours.schema.equals(theirs.schema, check_metadata=True), (
+        f"{path}\nours:   {ours.schema}\ntheirs: {theirs.schema}"
+    )
+    # Dictionary columns compare by value (a dictionary may repeat a value in memory, e.g.
+    # one unit per channel; the Parquet round trip merges them).
+    assert decoded(ours).equals(decoded(theirs)), path
+    assert ours.schema.metadata == theirs.schema.metadata, path
+
+
+def check_read(out, report):
+    ok = [f for f in report["files"] if f["status"] == "ok"]
+    failed = [f for f in report["files"] if f["status"] == "failed"]
+    assert ok, report
+    for f in ok:
+        markers = Path(f["outputs"][0])
+        source = pq.read_schema(markers).metadata[b"freexo.source_path"].decode()
+        assert source == f["input"]
+        same_table(freexo.read(source), markers)
+        outputs = {Path(o).name: Path(o) for o in f["outputs"][1:]}
+        for kind, read in [("analog", freexo.read_analog), ("rigid_bodies", freexo.read_rigid_bodies)]:
+            table = read(source)
+            path = markers.with_name(markers.name.replace(".parquet", f".{kind}.parquet"))
+            if path.name in outputs:
+                same_table(table, outputs.pop(path.name))
+            else:
+                assert table is None and not path.exists(), (source, kind)
+        assert not outputs, outputs
+    for f in failed:
+        with pytest.raises(freexo.FreexoError) as e:
+            freexo.read(f["input"])
+        assert str(e.value) == f"{f['input']}: {f['message']}"
+    return len(ok), len(failed)
+
+
+def test_read_equals_convert_on_the_real_files(real):
+    n_ok, n_failed = check_read(*real)
+    # The set has a malformed C3D and an empty Motive export (PROVENANCE.md; the Rust test
+    # `real_set_converts_every_file_but_...` names them); every other file converts.
+    failed = sorted(Path(f["input"]).name for f in real[1]["files"] if f["status"] == "failed")
+    assert failed == ["golfswing.c3d", "ha5dzs_default_no_assets_v123.csv"], failed
+    assert n_ok == 28, (n_ok, n_failed)
+
+
+def test_read_equals_convert_on_the_synthetic_sample(synthetic):
+    n_ok, n_failed = check_read(*synthetic)
+    assert (n_ok, n_failed) == (20, 0)
+
+
+def test_bytes_read_like_paths_and_bad_bytes_raise_the_clis_error(real):
+    out, report = real
+    f = next(f for f in report["files"] if f["status"] == "failed")
+    data = Path(f["input"]).read_bytes()
+    with pytest.raises(freexo.FormatError) as e:
+        freexo.read(data, name=f["input"])
+    assert str(e.value) == f"{f['input']}: {f['message']}"
+    good = next(f for f in report["files"] if f["status"] == "ok")
+    t = freexo.read(Path(good["input"]).read_bytes(), name=good["input"])
+    same_table(t, Path(good["outputs"][0]))
+    with pytest.raises(freexo.FormatError, match=r"x\.c3d: field `file content`.*not a recognised"):
+        freexo.read(b"\x00\x01garbage", name="x.c3d")
+    with pytest.raises(freexo.FormatError, match="field `format` = trc: the content is c3d"):
+        freexo.read(Path(good["input"]), format="trc")
+    with pytest.raises(freexo.FileError, match="nope.c3d"):
+        freexo.read("nope.c3d")
+    with pytest.raises(TypeError):
+        freexo.read(42)
+    with pytest.raises(ValueError, match="motive_up"):
+        freexo.read(Path(good["input"]), motive_up="x")
+    assert issubclass(freexo.MissingMarkerError, freexo.FreexoError)
+
+
+def test_tables_go_to_duckdb_without_pandas():
+    duckdb = pytest.importorskip("duckdb")
+    t = freexo.read(SESSION2 / "session2_touch_head.c3d")
+    n = duckdb.sql("select count(distinct marker) from t").fetchall()[0][0]
+    assert n == len(json.loads(t.schema.metadata[b"freexo.marker_labels"]))
+
+
+@pytest.fixture(scope="module")
+def cli_angles(tmp_path_factory):
+    out = tmp_path_factory.mktemp("angles")
+    r = cli("angles", SESSION2, "-o", out, "--quiet")
+    assert r.returncode == 0, r.stderr
+    return out
+
+
+def test_angles_equal_the_cli(cli_angles):
+    paths = sorted(SESSION2.glob("*.c3d"))
+    tables = freexo.angles(paths)
+    assert len(tables) == len(paths)
+    for p, t in zip(paths, tables):
+        same_table(t, cli_angles / f"{p.stem}.angles.parquet")
+    # (path, bytes) sources are read the same way.
+    again = freexo.angles([(p, p.read_bytes()) for p in paths])
+    assert all(a.equals(b) and a.schema.metadata == b.schema.metadata for a, b in zip(again, tables))
+    with pytest.raises(TypeError):
+        freexo.angles([3.5])
+
+
+def test_angles_of_a_missing_landmark_raise_the_missing_marker_error():
+    t = freexo.read(SESSION2 / "session2_touch_head.c3d")
+    with pytest.raises(freexo.MissingMarkerError, match="marker role"):
+        freexo.angles([t], markers="plug_in_gait_upper")
+
+
+def test_predictions_equal_freexo_evaluate(cli_angles, tmp_path):
+    files = sorted(cli_angles.glob("*.angles.parquet"))
+    r = cli("evaluate", "--model", MODEL, "--no-filter", "-o", tmp_path, *files)
+    assert r.returncode == 0, r.stderr
+    model = freexo.GirdleModel.load(MODEL)
+    for f in files:
+        trial = f.name.removesuffix(".angles.parquet")
+        pred = pq.read_table(tmp_path / f"{trial}.predictions.parquet")
+        po, az = pred["phi_po"].to_numpy(), pred["phi_az"].to_numpy()
+        ed, pr = model.predict(po, az)
+        np.testing.assert_array_equal(ed, pred["mlssvr_phi_ed"].to_numpy())
+        np.testing.assert_array_equal(pr, pred["mlssvr_phi_pr"].to_numpy())
+        ped, ppr = model.predict(pa.array(po), pa.array(az), predictor="polynomial")
+        np.testing.assert_array_equal(ped, pred["poly_phi_ed"].to_numpy())
+        np.testing.assert_array_equal(ppr, pred["poly_phi_pr"].to_numpy())
+    with pytest.raises(ValueError, match="equal lengths"):
+        model.predict(np.zeros(3), np.zeros(2))
+    with pytest.raises(TypeError):
+        model.predict([0.1], [0.2])
+    with pytest.raises(freexo.FormatError, match=r"angles\.parquet: field `json`"):
+        freexo.GirdleModel.load(files[0])
+
+
+def test_ik_equals_freexo_ik(cli_angles, tmp_path):
+    trial = "session2_touch_head"
+    f = cli_angles / f"{trial}.angles.parquet"
+    r = cli("ik", "--model", MODEL, "--solver", "ctppg", "-o", tmp_path, f)
+    assert r.returncode == 0, r.stderr
+    model = freexo.GirdleModel.load(MODEL)
+    same_table(freexo.ik(f, model, solver="ctppg"), tmp_path / f"{trial}.ik.parquet")
+    # From the in-memory angles table: the same trial name, the same rows.
+    paths = sorted(SESSION2.glob("*.c3d"))
+    table = freexo.angles(paths)[paths.index(SESSION2 / f"{trial}.c3d")]
+    same_table(freexo.ik(table, MODEL, solver="ctppg"), tmp_path / f"{trial}.ik.parquet")
+
+
+def test_help_shows_the_docstrings():
+    assert "freexo convert" in freexo.read.__doc__
+    assert "Oc" in freexo.angles.__doc__
+    assert "rad" in freexo.GirdleModel.predict.__doc__
+    assert (Path(freexo.__file__).parent / "py.typed").exists()
+    assert (Path(freexo.__file__).parent / "_native.pyi").exists()

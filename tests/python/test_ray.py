@@ -1,0 +1,45 @@
+"""freexo.ray locally (2 CPUs, one ray.init for the module): the real set and the synthetic
+sample converted with --angles, against `freexo convert --partition` and `freexo angles` of
+the same files (see engine_checks.py)."""
+import time
+
+import pytest
+
+ray = pytest.importorskip("ray", reason="ray: run scripts/setup.sh")
+import engine_checks as ec  # noqa: E402
+from freexo import ray as fray  # noqa: E402
+from freexo._engines import Options  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    ref = tmp_path_factory.mktemp("cli")
+    reports = ec.cli_reference(ref)
+    out = tmp_path_factory.mktemp("ray")
+    t0 = time.perf_counter()
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
+    t1 = time.perf_counter()
+    try:
+        summary = fray.convert([str(p) for p in ec.inputs()], str(out), Options(angles=True))
+    finally:
+        ray.shutdown()
+    t2 = time.perf_counter()
+    print(f"\nray: init {t1 - t0:.1f} s, convert + angles {t2 - t1:.1f} s")
+    return out, ref, reports, summary
+
+
+def test_markers_equal_convert_partition(run):
+    out, ref, reports, summary = run
+    assert ec.check_markers(out, ref) > 0
+
+
+def test_recordings_and_errors(run):
+    out, ref, reports, summary = run
+    n_ok, n_failed = ec.check_recordings_and_errors(out, reports["convert"])
+    assert (summary.converted, summary.failed) == (n_ok, n_failed)
+    assert n_failed >= 1 and summary.exit_code() == 1
+
+
+def test_angles_equal_freexo_angles(run):
+    out, ref, reports, summary = run
+    assert ec.check_angles(out, ref, reports["angles"], reports["convert"]) > 0
