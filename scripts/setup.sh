@@ -1,6 +1,11 @@
 #!/usr/bin/env bash
 # Idempotent set-up for a fresh Debian machine with only Rust and Python:
 #   - apt: libclang-dev (bindgen, for fmi-sys), pkg-config
+#   - the FMU's win64 binary (docs/fmu.md): rustup target x86_64-pc-windows-gnu; apt
+#     gcc-mingw-w64-x86-64 (the linker named in .cargo/config.toml; `cargo xtask fmu` points
+#     bindgen at its include folder), wine64 (the 64-bit loader) and wine (its `wine`/`wineserver`
+#     launchers on PATH; Debian 12's wine64 alone installs only /usr/lib/wine/wine64) for
+#     tests/python/test_windows.py
 #   - a Python venv in .venv with tests/requirements.txt (fmpy, ezc3d, scipy, pyarrow, mcap, duckdb, pytest)
 #   - cargo-deny and cargo-about (pinned, from crates.io) for scripts/licences.sh, and every crate
 #     of Cargo.lock fetched (cargo fetch) so that licence check runs offline
@@ -18,6 +23,30 @@ if [ ${#need_apt[@]} -gt 0 ]; then
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${need_apt[@]}" >/dev/null
 fi
+
+# The Windows tool chain, without recommends (wine's would pull in wine32, fonts and a desktop).
+need_win=()
+for pkg in gcc-mingw-w64-x86-64 wine64 wine; do
+  dpkg -s "$pkg" >/dev/null 2>&1 || need_win+=("$pkg")
+done
+if [ ${#need_win[@]} -gt 0 ]; then
+  echo "setup: installing apt packages (win64 FMU): ${need_win[*]}"
+  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${need_win[@]}" >/dev/null
+fi
+win_target=x86_64-pc-windows-gnu
+if ! rustup target list --installed 2>/dev/null | grep -qx "$win_target"; then
+  echo "setup: rustup target add $win_target"
+  rustup target add "$win_target"
+fi
+# bindgen (fmi-sys) needs the mingw gcc's own headers (mm_malloc.h); xtask finds the folder the
+# same way (its name carries the gcc version, e.g. 12-win32).
+mingw_include=$(x86_64-w64-mingw32-gcc -print-file-name=include)
+[ -f "$mingw_include/mm_malloc.h" ] || {
+  echo "setup: $mingw_include has no mm_malloc.h: set BINDGEN_EXTRA_CLANG_ARGS_x86_64_pc_windows_gnu=-I<dir>" >&2
+  exit 1
+}
 
 stamp=.venv/.requirements.sha256
 want=$(sha256sum tests/requirements.txt | cut -d' ' -f1)
@@ -41,4 +70,4 @@ install_cargo_tool cargo-about 0.9.3 --features cli
 # cargo-deny reads the manifest of every crate in Cargo.lock (Windows-only ones too).
 cargo fetch --locked --quiet
 
-echo "setup: ok (apt packages present, .venv ready, licence tools installed)"
+echo "setup: ok (apt packages present, $win_target target installed, .venv ready, licence tools installed)"
