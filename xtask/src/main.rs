@@ -1,7 +1,9 @@
 //! `cargo xtask <task>`: project automation.
 //!
 //! - `cargo xtask fmu [--model model.json] [-o target/fmu/freexo.fmu]`: builds the release
-//!   cdylib of `freexo-fmu`, renders `modelDescription.xml` (and refreshes the committed copy in
+//!   cdylib of `freexo-fmu` for every platform this host can build ([`platforms`]: linux64 and
+//!   win64 on Linux; a platform that cannot be built is named and left out, except with
+//!   `CI=true`), renders `modelDescription.xml` (and refreshes the committed copy in
 //!   `modelDescription/`), writes the resources (kinematic model + MLS-SVR model: `--model` — a
 //!   `freexo train`/`freexo demo` model file or a bare MLS-SVR document — or by default the
 //!   shipped demo model `fmu/resources/girdle-model.json`), `documentation/index.html` and the
@@ -11,10 +13,11 @@
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use anyhow::{Context, bail};
-use freexo_fmu::{MODEL_IDENTIFIER, docs, engine, render_documentation, render_model_description};
+use freexo_fmu::{docs, engine, render_documentation, render_model_description};
+
+mod platforms;
 
 const USAGE: &str = "usage: cargo xtask fmu [--model model.json] [-o target/fmu/freexo.fmu]\n       cargo xtask render";
 
@@ -105,21 +108,11 @@ fn fmu(args: &[String]) -> anyhow::Result<()> {
         }
     }
 
-    // 1. The release cdylib.
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let status = Command::new(cargo)
-        .current_dir(&root)
-        .args(["build", "--release", "--lib", "-p", "freexo-fmu"])
-        .status()
-        .context("running cargo build")?;
-    if !status.success() {
-        bail!("cargo build --release -p freexo-fmu failed");
-    }
+    // 1. The release cdylib of every platform this host can build.
     let target = std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|| root.join("target"));
-    let so = target.join("release/libfreexo_fmu.so");
-    let so_bytes = std::fs::read(&so).with_context(|| format!("reading {}", so.display()))?;
+    let (binaries, left_out) = platforms::build_all(&root, &target)?;
 
     // 2. The model description (and the committed copy).
     render()?;
@@ -169,10 +162,9 @@ fn fmu(args: &[String]) -> anyhow::Result<()> {
             Ok(())
         };
         add("modelDescription.xml", xml.as_bytes())?;
-        add(
-            &format!("binaries/linux64/{MODEL_IDENTIFIER}.so"),
-            &so_bytes,
-        )?;
+        for b in &binaries {
+            add(&b.platform.entry(), &b.bytes)?;
+        }
         for (name, text) in &resources {
             add(&format!("resources/{name}"), text.as_bytes())?;
         }
@@ -183,6 +175,12 @@ fn fmu(args: &[String]) -> anyhow::Result<()> {
     }
     std::fs::rename(&tmp, &out).with_context(|| format!("renaming to {}", out.display()))?;
     println!("xtask: wrote {}", out.display());
+    for b in &binaries {
+        println!("  {}", b.platform.entry());
+    }
+    for note in &left_out {
+        println!("  left out: {note}");
+    }
     // 5. The fmpy tests' input: a synthetic ADL wrist trajectory (10 s at 1 ms).
     let csv = out.with_file_name("adl_wrist.csv");
     write_atomic(&csv, engine::adl_trajectory_csv(10.0).as_bytes())?;
