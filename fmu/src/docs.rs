@@ -53,6 +53,13 @@ pub const LICENSE_FILES: &[LicenseFile] = &[
         what: "the FMI 2.0 C headers the FMI bindings are generated from (2-Clause BSD, \
                Modelica Association Project \"FMI\")",
     },
+    LicenseFile {
+        name: "mingw-w64-runtime.txt",
+        source: "licenses/mingw-w64-runtime.txt",
+        what: "the notices of the mingw-w64 runtime and libgcc linked statically into \
+               binaries/win64/freexo.dll (ZPL-2.1, public domain and others; GCC Runtime \
+               Library Exception)",
+    },
 ];
 
 /// Renders `documentation/licenses/license.html`: what the FMU is licensed under, what each

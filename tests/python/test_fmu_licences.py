@@ -19,6 +19,7 @@ LICENSES = {
     "documentation/licenses/LICENSE-APACHE.txt": ROOT / "LICENSE-APACHE",
     "documentation/licenses/THIRD-PARTY-fmu.html": ROOT / "licenses" / "THIRD-PARTY-fmu.html",
     "documentation/licenses/FMI-headers-BSD-2-Clause.txt": ROOT / "licenses" / "FMI-headers-BSD-2-Clause.txt",
+    "documentation/licenses/mingw-w64-runtime.txt": ROOT / "licenses" / "mingw-w64-runtime.txt",
 }
 
 

@@ -231,6 +231,7 @@ mod tests {
             "documentation/licenses/LICENSE-APACHE.txt",
             "documentation/licenses/THIRD-PARTY-fmu.html",
             "documentation/licenses/FMI-headers-BSD-2-Clause.txt",
+            "documentation/licenses/mingw-w64-runtime.txt",
         ] {
             assert!(names.contains(&want), "{want} missing from {names:?}");
         }
