@@ -3,8 +3,9 @@ Arrow map functions around the Rust map steps (``freexo._native.engine_*``).
 
 Output of ``convert INPUT... -o OUT``:
 
-- ``OUT/markers/subject=…/trial=…/`` — the marker rows (the columns of
-  ``freexo convert --partition``'s ``OUT/markers`` dataset);
+- ``OUT/markers/subject=…/trial=…/`` — the marker rows: ``path`` (the source; with
+  ``frame`` and ``marker`` the unique key of a row) and the columns of
+  ``freexo convert --partition``'s ``OUT/markers`` dataset;
 - ``OUT/recordings/`` — one row per recording that converted (path, sha256, format, rate_hz,
   original_units, first_frame, n_frames, subject, trial, labels, events, warnings: what the
   CLI keeps in each file's ``freexo.*`` metadata; labels/events/warnings as the same JSON);

@@ -129,7 +129,11 @@ def session(master: Optional[str] = "local[2]", app: str = "freexo"):
 
     os.environ.setdefault("PYSPARK_PYTHON", sys.executable)
     os.environ.setdefault("PYSPARK_DRIVER_PYTHON", sys.executable)
-    b = SparkSession.builder.appName(app).config("spark.ui.enabled", "false")
+    b = (
+        SparkSession.builder.appName(app)
+        .config("spark.ui.enabled", "false")
+        .config("spark.ui.showConsoleProgress", "false")
+    )
     if master:
         b = b.master(master)
     return b.config("spark.sql.shuffle.partitions", "4").getOrCreate()
