@@ -2,7 +2,7 @@
 # Licence gate and third-party notices (see THIRD-PARTY.md, docs/licence.md).
 #
 #   bash scripts/licences.sh            check (CI): no network needed
-#   bash scripts/licences.sh generate   rewrite licenses/THIRD-PARTY-{fmu,freexo}.html
+#   bash scripts/licences.sh generate   rewrite licenses/THIRD-PARTY-{fmu,freexo,python}.html
 #
 # check:
 #   1. `cargo deny --offline check licenses`: every crate compiled into the workspace's crates
@@ -20,7 +20,7 @@ cd "$(dirname "$0")/.."
 
 mode="${1:-check}"
 # Artifact name -> the crate whose dependency graph is compiled into it.
-artifacts=("fmu:fmu/Cargo.toml" "freexo:pipeline/Cargo.toml")
+artifacts=("fmu:fmu/Cargo.toml" "freexo:pipeline/Cargo.toml" "python:python/Cargo.toml")
 
 generate_into() { # <dir>
   local dir="$1" name manifest

@@ -7,7 +7,7 @@
 //! file, the field and the value). The Python package `freexo` (`python/freexo/`) re-exports
 //! these names with their documentation and type stubs.
 
-use arrow::array::{Array, AsArray, RecordBatch};
+use arrow::array::{Array, ArrayRef, AsArray, RecordBatch};
 use arrow::datatypes::{DataType, Float64Type, SchemaRef};
 use freexo_pipeline::angles::inputs::{compute_inputs, read_input};
 use freexo_pipeline::angles::{AnglesOptions, GhMethod};
@@ -570,11 +570,26 @@ fn ik(
     to_pyarrow(py, batch.schema(), vec![batch])
 }
 
+/// Runs one of the engines' map steps (`freexo_pipeline::engine`) on the (path, content)
+/// columns with the GIL released; its error as the matching Python exception.
+fn map_step<T: Send>(
+    py: Python<'_>,
+    paths: PyArray,
+    contents: PyArray,
+    settings: &ConvertSettings,
+    step: fn(&ArrayRef, &ArrayRef, &ConvertSettings) -> freexo_pipeline::Result<T>,
+) -> PyResult<T> {
+    let (paths, contents) = (paths.into_inner().0, contents.into_inner().0);
+    py.detach(|| step(&paths, &contents, settings))
+        .map_err(py_err)
+}
+
 /// engine_markers(paths, contents, *, markers=None, motive_up="y") -> pyarrow.Table
 ///
 /// The map step of the Spark and Ray conversions: the marker rows of every file that
-/// converts, with its `subject` and `trial` partition values (those of
-/// `freexo convert --partition`); files that fail give no row (see `engine_files`).
+/// converts, with its `path` (the source: with `frame` and `marker` a row's unique key) and
+/// its `subject` and `trial` partition values (those of `freexo convert --partition`); files
+/// that fail give no row (see `engine_files`).
 #[pyfunction]
 #[pyo3(signature = (paths, contents, *, markers=None, motive_up="y"))]
 fn engine_markers(
@@ -585,10 +600,7 @@ fn engine_markers(
     motive_up: &str,
 ) -> PyResult<Py<PyAny>> {
     let settings = settings(markers, motive_up)?;
-    let (paths, contents) = (paths.into_inner().0, contents.into_inner().0);
-    let batches = py
-        .detach(|| engine::markers_batches(&paths, &contents, &settings))
-        .map_err(py_err)?;
+    let batches = map_step(py, paths, contents, &settings, engine::markers_batches)?;
     to_pyarrow(py, freexo_pipeline::schema::engine_markers(), batches)
 }
 
@@ -608,10 +620,7 @@ fn engine_files(
     motive_up: &str,
 ) -> PyResult<Py<PyAny>> {
     let settings = settings(markers, motive_up)?;
-    let (paths, contents) = (paths.into_inner().0, contents.into_inner().0);
-    let batch = py
-        .detach(|| engine::files_batch(&paths, &contents, &settings))
-        .map_err(py_err)?;
+    let batch = map_step(py, paths, contents, &settings, engine::files_batch)?;
     Ok(PyRecordBatch::new(batch).into_pyarrow(py)?.unbind())
 }
 
@@ -628,10 +637,7 @@ fn engine_session_keys(
     motive_up: &str,
 ) -> PyResult<Py<PyAny>> {
     let settings = settings(None, motive_up)?;
-    let (paths, contents) = (paths.into_inner().0, contents.into_inner().0);
-    let batch = py
-        .detach(|| engine::session_keys(&paths, &contents, &settings))
-        .map_err(py_err)?;
+    let batch = map_step(py, paths, contents, &settings, engine::session_keys)?;
     Ok(PyRecordBatch::new(batch).into_pyarrow(py)?.unbind())
 }
 

@@ -1,6 +1,8 @@
 """Checks shared by test_spark.py and test_ray.py: an engine's output of
 `convert REAL SYNTHETIC -o OUT --angles` against `freexo convert --partition` and
-`freexo angles` of the same files."""
+`freexo angles` of the same files. The `test_*` functions at the end are imported by both
+modules, each of which defines the `run` fixture (its engine's output, the CLI's, the
+reports and the engine's summary)."""
 import json
 import os
 import subprocess
@@ -158,3 +160,20 @@ def check_angles(engine_out: Path, ref_out: Path, report, convert_report):
     errors = pq.read_table(engine_out / "angles_errors").to_pylist()
     assert {local(e["path"]): e["message"] for e in errors} == failed
     return n
+
+
+def test_markers_equal_convert_partition(run):
+    out, ref, reports, summary = run
+    assert check_markers(out, ref) > 0
+
+
+def test_recordings_and_errors(run):
+    out, ref, reports, summary = run
+    n_ok, n_failed = check_recordings_and_errors(out, reports["convert"])
+    assert (summary.converted, summary.failed) == (n_ok, n_failed)
+    assert n_failed >= 1 and summary.exit_code() == 1
+
+
+def test_angles_equal_freexo_angles(run):
+    out, ref, reports, summary = run
+    assert check_angles(out, ref, reports["angles"], reports["convert"]) > 0

@@ -213,3 +213,28 @@ def test_help_shows_the_docstrings():
     assert "rad" in freexo.GirdleModel.predict.__doc__
     assert (Path(freexo.__file__).parent / "py.typed").exists()
     assert (Path(freexo.__file__).parent / "_native.pyi").exists()
+
+
+def test_the_wheel_declares_its_licence_and_ships_the_notices():
+    """PEP 639: the SPDX expression and the licence files, byte-identical to the repository's
+    (THIRD-PARTY-python.html: the Rust crates compiled into the extension), in the wheel
+    scripts/setup.sh built and in the installed distribution."""
+    import importlib.metadata
+    import zipfile
+
+    wheels = sorted((ROOT / "target" / "wheels").glob("freexo-*.whl"))
+    assert len(wheels) == 1, wheels
+    want = {
+        "LICENSE-MIT": ROOT / "LICENSE-MIT",
+        "LICENSE-APACHE": ROOT / "LICENSE-APACHE",
+        "THIRD-PARTY-python.html": ROOT / "licenses" / "THIRD-PARTY-python.html",
+    }
+    with zipfile.ZipFile(wheels[0]) as z:
+        info = next(n.split("/")[0] for n in z.namelist() if n.endswith(".dist-info/METADATA"))
+        for name, path in want.items():
+            assert z.read(f"{info}/licenses/{name}") == path.read_bytes(), name
+        meta = z.read(f"{info}/METADATA").decode()
+    assert "License-Expression: MIT OR Apache-2.0" in meta.splitlines()
+    installed = importlib.metadata.metadata("freexo")
+    assert installed["License-Expression"] == "MIT OR Apache-2.0"
+    assert sorted(installed.get_all("License-File")) == sorted(want)

@@ -7,6 +7,11 @@ import pytest
 
 pytest.importorskip("pyspark", reason="pyspark: run scripts/setup.sh")
 import engine_checks as ec  # noqa: E402
+from engine_checks import (  # noqa: E402,F401  (the tests, run with this module's `run`)
+    test_angles_equal_freexo_angles,
+    test_markers_equal_convert_partition,
+    test_recordings_and_errors,
+)
 from freexo import spark as fspark  # noqa: E402
 from freexo._engines import Options  # noqa: E402
 
@@ -26,20 +31,3 @@ def run(tmp_path_factory):
     t2 = time.perf_counter()
     print(f"\nspark: session {t1 - t0:.1f} s, convert + angles {t2 - t1:.1f} s")
     return out, ref, reports, summary
-
-
-def test_markers_equal_convert_partition(run):
-    out, ref, reports, summary = run
-    assert ec.check_markers(out, ref) > 0
-
-
-def test_recordings_and_errors(run):
-    out, ref, reports, summary = run
-    n_ok, n_failed = ec.check_recordings_and_errors(out, reports["convert"])
-    assert (summary.converted, summary.failed) == (n_ok, n_failed)
-    assert n_failed >= 1 and summary.exit_code() == 1
-
-
-def test_angles_equal_freexo_angles(run):
-    out, ref, reports, summary = run
-    assert ec.check_angles(out, ref, reports["angles"], reports["convert"]) > 0
