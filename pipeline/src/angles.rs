@@ -1541,10 +1541,10 @@ impl AnglesTable {
     /// [`crate::schema::angles`] whose schema metadata is the file's key-value metadata.
     pub fn to_arrow(&self) -> Result<arrow::record_batch::RecordBatch> {
         let batch = self.to_record_batch()?;
-        let meta = file_key_values(crate::schema::ANGLES_METADATA_KEY, self.meta_json())
-            .into_iter()
-            .filter_map(|k| Some((k.key, k.value?)))
-            .collect::<std::collections::HashMap<_, _>>();
+        let meta = crate::parquet_io::kv_map(&file_key_values(
+            crate::schema::ANGLES_METADATA_KEY,
+            self.meta_json(),
+        ));
         let schema = arrow::datatypes::Schema::clone(&crate::schema::angles()).with_metadata(meta);
         batch
             .with_schema(std::sync::Arc::new(schema))

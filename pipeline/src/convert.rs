@@ -120,11 +120,7 @@ pub fn parse_source(bytes: &[u8], path: &Path, settings: &ConvertSettings) -> Re
 
 /// `schema` with the key-value metadata `kv` as its schema metadata.
 fn with_metadata(schema: SchemaRef, kv: Vec<parquet::file::metadata::KeyValue>) -> SchemaRef {
-    let meta = kv
-        .into_iter()
-        .filter_map(|k| Some((k.key, k.value?)))
-        .collect::<std::collections::HashMap<_, _>>();
-    Arc::new(Schema::clone(&schema).with_metadata(meta))
+    Arc::new(Schema::clone(&schema).with_metadata(parquet_io::kv_map(&kv)))
 }
 
 /// The long marker table of a source ([`schema::markers`]) as `freexo convert` writes it:

@@ -156,11 +156,9 @@ pub fn files_batch(
             }
             Ok(src) => {
                 error.append_null();
-                let kv: std::collections::HashMap<String, String> =
-                    crate::parquet_io::markers_metadata(&src.rec, &src.write)
-                        .into_iter()
-                        .filter_map(|k| Some((k.key, k.value?)))
-                        .collect();
+                let kv = crate::parquet_io::kv_map(&crate::parquet_io::markers_metadata(
+                    &src.rec, &src.write,
+                ));
                 let get = |k: &str| kv.get(k).cloned().unwrap_or_default();
                 let part = |v: Option<&str>| convert::partition_value(v);
                 let values = [

@@ -360,12 +360,7 @@ pub(crate) fn write_batches_to<W: Write + Send>(
     // Spark see) and into the embedded Arrow schema too, which pyarrow and Polars read as the
     // schema's metadata: every reader sees the same `freexo.*` keys.
     let mut meta: HashMap<String, String> = table.schema.metadata().into();
-    meta.extend(
-        table
-            .key_values
-            .iter()
-            .filter_map(|k| Some((k.key.clone(), k.value.clone()?))),
-    );
+    meta.extend(kv_map(&table.key_values));
     let schema = Arc::new(Schema::clone(&table.schema).with_metadata(meta));
     let props = opts.properties(table.key_values, table.dictionary_columns);
     let mut writer = ArrowWriter::try_new(w, schema, Some(props)).map_err(|e| pq_err(path, e))?;
@@ -388,6 +383,14 @@ pub(crate) fn write_batches(
     write_atomic_sync(path, opts.fsync, |w| {
         write_batches_to(w, path, table, batches, opts)
     })
+}
+
+/// Key-value metadata entries as a map (entries without a value are left out): the form of an
+/// Arrow schema's metadata and of the readers' lookups.
+pub fn kv_map<'a>(kv: impl IntoIterator<Item = &'a KeyValue>) -> HashMap<String, String> {
+    kv.into_iter()
+        .filter_map(|k| Some((k.key.clone(), k.value.clone()?)))
+        .collect()
 }
 
 /// Key-value metadata entries from `(key, value)` pairs.
@@ -784,10 +787,8 @@ pub(crate) fn open(
         .metadata()
         .file_metadata()
         .key_value_metadata()
-        .into_iter()
-        .flatten()
-        .filter_map(|k| Some((k.key.clone(), k.value.clone()?)))
-        .collect();
+        .map(kv_map)
+        .unwrap_or_default();
     Ok((builder, meta))
 }
 
