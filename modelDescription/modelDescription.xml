@@ -6,7 +6,6 @@
     <Unit name="m"><BaseUnit m="1"/></Unit>
     <Unit name="rad"><BaseUnit rad="1"/></Unit>
     <Unit name="Hz"><BaseUnit s="-1"/></Unit>
-    <Unit name="s"><BaseUnit s="1"/></Unit>
   </UnitDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Initialisation, resets, state save/restore, resource loading"/>

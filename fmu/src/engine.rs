@@ -11,7 +11,7 @@ pub use freexo_core::controller::{
 pub use freexo_core::ik::Termination;
 use freexo_core::mlssvr::{MlsSvrModel, synthetic};
 use freexo_core::model::FREE_DEFAULT_TOML;
-use freexo_core::{KinematicModel, kinematics};
+use freexo_core::{Joints, KinematicModel, kinematics};
 
 /// Default file name of the MLS-SVR model in resources/ (the `model_file` parameter's start).
 pub const MODEL_FILE: &str = "mlssvr.json";
@@ -66,7 +66,7 @@ pub fn load(
 pub fn defaults() -> Defaults {
     let model = KinematicModel::free_default();
     let config = ControllerConfig::for_model(&model);
-    let home = model.clamp_to_limits(&freexo_core::Joints::zeros());
+    let home = model.clamp_to_limits(&Joints::zeros());
     let mut data = kinematics::Data::new(&model);
     kinematics::forward_kinematics(&model, &mut data, &home);
     let pose = data.wrist_pose();
@@ -164,15 +164,20 @@ pub fn describe_resource(name: &str, text: &str) -> String {
     }
 }
 
+/// The synthetic ADL motion sampled per tick for `duration_s` (both ends included):
+/// [`synthetic_adl_trajectory`] on the default kinematic model with the synthetic rhythm.
+fn adl(duration_s: f64) -> (Vec<Joints>, Vec<nalgebra::Isometry3<f64>>) {
+    let model = KinematicModel::free_default();
+    let tick = crate::vars::TICK_S;
+    synthetic_adl_trajectory(&model, duration_s + tick, tick, synthetic::girdle_rhythm)
+}
+
 /// The synthetic ADL wrist trajectory: one row `[px, py, pz, qw, qx, qy, qz]` (m, unit
 /// quaternion, base frame) per tick for `duration_s` (both ends included), from
 /// [`synthetic_adl_trajectory`] on the default kinematic model with the synthetic rhythm.
 pub fn adl_trajectory_rows(duration_s: f64) -> Vec<[f64; 7]> {
-    let model = KinematicModel::free_default();
-    let tick = crate::vars::TICK_S;
-    let (_, poses) =
-        synthetic_adl_trajectory(&model, duration_s + tick, tick, synthetic::girdle_rhythm);
-    poses
+    adl(duration_s)
+        .1
         .iter()
         .map(|p| {
             let t = p.translation.vector;
@@ -182,12 +187,26 @@ pub fn adl_trajectory_rows(duration_s: f64) -> Vec<[f64; 7]> {
         .collect()
 }
 
-/// [`adl_trajectory_rows`] as CSV (`time,target_px,…,target_qz`), the fmpy tests' input.
-pub fn adl_trajectory_csv(duration_s: f64) -> String {
-    let mut s = String::from(
-        "time,target_px,target_py,target_pz,target_qw,target_qx,target_qy,target_qz\n",
-    );
-    for (k, r) in adl_trajectory_rows(duration_s).iter().enumerate() {
+/// The joint angles θ1..θ7 (rad) of the same ADL motion, one row per tick: the commands the
+/// plant FMU's tests are fed.
+pub fn adl_theta_rows(duration_s: f64) -> Vec<[f64; 7]> {
+    adl(duration_s)
+        .0
+        .iter()
+        .map(|q| std::array::from_fn(|i| q[i]))
+        .collect()
+}
+
+/// Rows as CSV with a `time` column (s, one tick per row) and the given column names, every
+/// number in its shortest round-trip form.
+pub fn rows_csv(columns: &[&str], rows: &[[f64; 7]]) -> String {
+    let mut s = String::from("time");
+    for c in columns {
+        s.push(',');
+        s.push_str(c);
+    }
+    s.push('\n');
+    for (k, r) in rows.iter().enumerate() {
         s.push_str(&format!("{:?}", k as f64 * crate::vars::TICK_S));
         for x in r {
             s.push_str(&format!(",{x:?}"));
@@ -195,6 +214,22 @@ pub fn adl_trajectory_csv(duration_s: f64) -> String {
         s.push('\n');
     }
     s
+}
+
+/// [`adl_trajectory_rows`] as CSV (`time,target_px,…,target_qz`), the fmpy tests' input.
+pub fn adl_trajectory_csv(duration_s: f64) -> String {
+    rows_csv(
+        &[
+            "target_px",
+            "target_py",
+            "target_pz",
+            "target_qw",
+            "target_qx",
+            "target_qy",
+            "target_qz",
+        ],
+        &adl_trajectory_rows(duration_s),
+    )
 }
 
 #[cfg(test)]

@@ -6,7 +6,7 @@
 //! compiled FMU uses its own platform's style ([`PathStyle::NATIVE`]) through
 //! [`resource_dir_from_uri`].
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// How a platform spells an absolute directory path.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -182,6 +182,16 @@ pub fn check_resource_name(param: &str, name: &str) -> Result<(), String> {
         ));
     }
     Ok(())
+}
+
+/// Reads the resource file `name` given by the parameter `param` from `dir` (the unpacked
+/// FMU's `resources/` folder), after [`check_resource_name`]. Errors name the parameter and
+/// the file.
+pub fn read_resource(dir: &Path, param: &str, name: &str) -> Result<String, String> {
+    check_resource_name(param, name)?;
+    let path = dir.join(name);
+    std::fs::read_to_string(&path)
+        .map_err(|e| format!("parameter {param}: cannot read {}: {e}", path.display()))
 }
 
 fn percent_decode(s: &str) -> Result<String, String> {

@@ -8,7 +8,8 @@ use std::path::PathBuf;
 
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
-use freexo_fmu::vars::vr;
+use freexo_fmu::model::Spec;
+use freexo_fmu::models::controller::{self, vr};
 use freexo_fmu::{engine, render_model_description};
 
 /// The cdylib cargo built for this test run (same profile, `deps/` or its parent).
@@ -27,9 +28,10 @@ fn built_library() -> PathBuf {
     panic!("libfreexo_fmu.so not found beside {}", exe.display());
 }
 
-fn pack() -> (tempfile::TempDir, PathBuf) {
+/// Packs the FMU of `spec` as `cargo xtask fmu` does (the cdylib under the model identifier).
+fn pack(spec: &Spec) -> (tempfile::TempDir, PathBuf) {
     let dir = tempfile::tempdir().expect("temp dir");
-    let path = dir.path().join("freexo.fmu");
+    let path = dir.path().join(format!("{}.fmu", spec.model_identifier));
     let file = std::fs::File::create(&path).expect("create fmu");
     let mut zip = zip::ZipWriter::new(file);
     let opts = zip::write::SimpleFileOptions::default();
@@ -39,11 +41,14 @@ fn pack() -> (tempfile::TempDir, PathBuf) {
     };
     add(
         "modelDescription.xml",
-        render_model_description().as_bytes(),
+        render_model_description(spec).as_bytes(),
     );
     let so = std::fs::read(built_library()).expect("read cdylib");
-    add("binaries/linux64/freexo.so", &so);
-    for (name, text) in engine::default_resources() {
+    add(
+        &format!("binaries/linux64/{}.so", spec.model_identifier),
+        &so,
+    );
+    for (name, text) in (spec.resources)() {
         add(&format!("resources/{name}"), text.as_bytes());
     }
     zip.finish().expect("zip finish");
@@ -56,7 +61,7 @@ fn step_trajectory(inst: &mut InstanceCS, rows: &[[f64; 7]]) -> Vec<[f64; 7]> {
 
 #[test]
 fn fmi_crate_imports_instantiates_and_steps_two_independent_instances() {
-    let (_dir, path) = pack();
+    let (_dir, path) = pack(&controller::SPEC);
     let import: Fmi2Import = fmi::import::from_path(&path).expect("fmi import");
     let rows: Vec<[f64; 7]> = engine::adl_trajectory_rows(0.3);
 

@@ -1,21 +1,26 @@
 //! `cargo xtask <task>`: project automation.
 //!
 //! - `cargo xtask fmu [--model model.json] [-o target/fmu/freexo.fmu]`: builds the release
-//!   cdylib of `freexo-fmu` for every platform this host can build ([`platforms`]: linux64 and
-//!   win64 on Linux; a platform that cannot be built is named and left out, except with
-//!   `CI=true`), renders `modelDescription.xml` (and refreshes the committed copy in
-//!   `modelDescription/`), writes the resources (kinematic model + MLS-SVR model: `--model` — a
+//!   cdylib of `freexo-fmu` once for every platform this host can build ([`platforms`]: linux64
+//!   and win64 on Linux; a platform that cannot be built is named and left out, except with
+//!   `CI=true`), renders every model's `modelDescription.xml` (and refreshes the committed
+//!   copies in `modelDescription/`), and packs one FMU per model of `freexo_fmu::models`, each
+//!   carrying the same shared library under its model identifier: the controller at `-o`
+//!   (default `target/fmu/freexo.fmu`; resources: kinematic model + MLS-SVR model, `--model` — a
 //!   `freexo train`/`freexo demo` model file or a bare MLS-SVR document — or by default the
-//!   shipped demo model `fmu/resources/girdle-model.json`), `documentation/index.html` and the
-//!   licences in `documentation/licenses/` (FMI 2.0 §2.3; see [`documentation_entries`]), then
-//!   zips the `.fmu` (temp file + rename: never a partial output).
-//! - `cargo xtask render`: only refreshes `modelDescription/modelDescription.xml`.
+//!   shipped demo model `fmu/resources/girdle-model.json`), the plant beside it
+//!   (`freexo_plant.fmu`; resources: the kinematic model). Each FMU gets its
+//!   `documentation/index.html` and the licences in `documentation/licenses/` (FMI 2.0 §2.3;
+//!   see [`documentation_entries`]); each is zipped to a temp file and renamed (never a partial
+//!   output).
+//! - `cargo xtask render`: only refreshes the committed model descriptions.
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
-use freexo_fmu::{docs, engine, render_documentation, render_model_description};
+use freexo_fmu::model::Spec;
+use freexo_fmu::{docs, engine, models, render_documentation, render_model_description};
 
 mod platforms;
 
@@ -35,26 +40,32 @@ fn main() -> anyhow::Result<()> {
     match task.as_str() {
         "fmu" => fmu(&rest),
         "render" => {
-            let path = render()?;
-            println!("xtask: wrote {}", path.display());
+            for path in render()? {
+                println!("xtask: wrote {}", path.display());
+            }
             Ok(())
         }
         _ => bail!("unknown task `{task}`\n{USAGE}"),
     }
 }
 
-/// Writes `modelDescription/modelDescription.xml` when it differs; returns its path.
-fn render() -> anyhow::Result<PathBuf> {
-    let path = workspace_root().join(freexo_fmu::vars::MODEL_DESCRIPTION_PATH);
-    let xml = render_model_description();
-    if std::fs::read_to_string(&path).ok().as_deref() != Some(xml.as_str()) {
-        if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir)?;
+/// Writes every model's committed model description (`modelDescription/modelDescription.xml`,
+/// `modelDescription/freexo_plant.xml`) when it differs; returns their paths.
+fn render() -> anyhow::Result<Vec<PathBuf>> {
+    let mut paths = Vec::new();
+    for spec in models::SPECS {
+        let path = workspace_root().join(spec.model_description_path);
+        let xml = render_model_description(spec);
+        if std::fs::read_to_string(&path).ok().as_deref() != Some(xml.as_str()) {
+            if let Some(dir) = path.parent() {
+                std::fs::create_dir_all(dir)?;
+            }
+            write_atomic(&path, xml.as_bytes())?;
+            println!("xtask: updated {} (commit it)", path.display());
         }
-        write_atomic(&path, xml.as_bytes())?;
-        println!("xtask: updated {} (commit it)", path.display());
+        paths.push(path);
     }
-    Ok(path)
+    Ok(paths)
 }
 
 fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
@@ -64,18 +75,19 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The `documentation/` entries of the FMU as (archive path, bytes): `index.html`, the licence
+/// The `documentation/` entries of the FMU of `spec` as (archive path, bytes): `index.html`, the licence
 /// entry point `licenses/license.html` and the licence files of
 /// [`freexo_fmu::docs::LICENSE_FILES`], read from the workspace `root`. A missing licence file
 /// is an error naming it (run `scripts/licences.sh` to generate the third-party list).
 fn documentation_entries(
     root: &Path,
+    spec: &Spec,
     notes: &[(String, String)],
 ) -> anyhow::Result<Vec<(String, Vec<u8>)>> {
     let mut entries = vec![
         (
             "documentation/index.html".to_string(),
-            render_documentation(notes).into_bytes(),
+            render_documentation(spec, notes).into_bytes(),
         ),
         (
             format!("documentation/{}", docs::LICENSE_ENTRY),
@@ -114,14 +126,46 @@ fn fmu(args: &[String]) -> anyhow::Result<()> {
         .unwrap_or_else(|| root.join("target"));
     let (binaries, left_out) = platforms::build_all(&root, &target)?;
 
-    // 2. The model description (and the committed copy).
+    // 2. The model descriptions (and the committed copies).
     render()?;
-    let xml = render_model_description();
 
-    // 3. Resources.
-    let mut resources = engine::default_resources();
+    // 3. One FMU per model, each with the same binaries under its own identifier; the
+    //    controller at `out`, the others beside it.
+    for spec in models::SPECS {
+        let path = if spec.model_identifier == models::controller::MODEL_IDENTIFIER {
+            out.clone()
+        } else {
+            out.with_file_name(format!("{}.fmu", spec.model_identifier))
+        };
+        let model_arg = model
+            .as_deref()
+            .filter(|_| spec.model_identifier == models::controller::MODEL_IDENTIFIER);
+        pack(&root, spec, &binaries, model_arg, &path)?;
+    }
+    for note in &left_out {
+        println!("  left out: {note}");
+    }
+    // 4. The fmpy tests' input: a synthetic ADL wrist trajectory (10 s at 1 ms).
+    let csv = out.with_file_name("adl_wrist.csv");
+    write_atomic(&csv, engine::adl_trajectory_csv(10.0).as_bytes())?;
+    println!("xtask: wrote {}", csv.display());
+    Ok(())
+}
+
+/// Packs the FMU of `spec` at `out`: its rendered model description, `binaries` under the
+/// model's identifier, its resources (for the controller, `model` replaces the MLS-SVR model),
+/// `documentation/` with the licences; zipped to a temp file, then renamed.
+fn pack(
+    root: &Path,
+    spec: &Spec,
+    binaries: &[platforms::Binary],
+    model: Option<&Path>,
+    out: &Path,
+) -> anyhow::Result<()> {
+    let xml = render_model_description(spec);
+    let mut resources = (spec.resources)();
     let mut notes: Vec<(String, String)> = Vec::new();
-    if let Some(m) = &model {
+    if let Some(m) = model {
         let file_text = std::fs::read_to_string(m)
             .with_context(|| format!("reading --model {}", m.display()))?;
         let text = engine::mlssvr_text(&file_text)
@@ -143,9 +187,8 @@ fn fmu(args: &[String]) -> anyhow::Result<()> {
             notes.push((name.clone(), engine::describe_resource(name, text)));
         }
     }
-    let documentation = documentation_entries(&root, &notes)?;
+    let documentation = documentation_entries(root, spec, &notes)?;
 
-    // 4. Zip (temp file in the same folder, then rename).
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir)?;
     }
@@ -162,8 +205,8 @@ fn fmu(args: &[String]) -> anyhow::Result<()> {
             Ok(())
         };
         add("modelDescription.xml", xml.as_bytes())?;
-        for b in &binaries {
-            add(&b.platform.entry(), &b.bytes)?;
+        for b in binaries {
+            add(&b.platform.entry(spec.model_identifier), &b.bytes)?;
         }
         for (name, text) in &resources {
             add(&format!("resources/{name}"), text.as_bytes())?;
@@ -173,18 +216,11 @@ fn fmu(args: &[String]) -> anyhow::Result<()> {
         }
         zip.finish()?;
     }
-    std::fs::rename(&tmp, &out).with_context(|| format!("renaming to {}", out.display()))?;
+    std::fs::rename(&tmp, out).with_context(|| format!("renaming to {}", out.display()))?;
     println!("xtask: wrote {}", out.display());
-    for b in &binaries {
-        println!("  {}", b.platform.entry());
+    for b in binaries {
+        println!("  {}", b.platform.entry(spec.model_identifier));
     }
-    for note in &left_out {
-        println!("  left out: {note}");
-    }
-    // 5. The fmpy tests' input: a synthetic ADL wrist trajectory (10 s at 1 ms).
-    let csv = out.with_file_name("adl_wrist.csv");
-    write_atomic(&csv, engine::adl_trajectory_csv(10.0).as_bytes())?;
-    println!("xtask: wrote {}", csv.display());
     for (n, note) in &notes {
         println!("  resources/{n}: {note}");
     }
@@ -222,7 +258,8 @@ mod tests {
 
     #[test]
     fn documentation_carries_the_licences_and_every_link_resolves_inside_the_archive() {
-        let entries = documentation_entries(&workspace_root(), &[]).expect("licence files present");
+        let entries = documentation_entries(&workspace_root(), &models::controller::SPEC, &[])
+            .expect("licence files present");
         let names: Vec<&str> = entries.iter().map(|(n, _)| n.as_str()).collect();
         for want in [
             "documentation/index.html",
@@ -276,7 +313,7 @@ mod tests {
     #[test]
     fn a_missing_licence_file_is_an_error_naming_it() {
         let dir = tempfile::tempdir().expect("temp dir");
-        let err = documentation_entries(dir.path(), &[]).unwrap_err();
+        let err = documentation_entries(dir.path(), &models::controller::SPEC, &[]).unwrap_err();
         assert!(format!("{err:#}").contains("LICENSE-MIT"), "{err:#}");
     }
 }

@@ -1,7 +1,8 @@
 //! The platforms the FMU can carry and how `cargo xtask fmu` builds each one's binary.
 //!
-//! - `linux64` (`binaries/linux64/freexo.so`) and `win64` (`binaries/win64/freexo.dll`) are
-//!   built on a Linux host: the host's release cdylib, and a cross build for
+//! - `linux64` (`binaries/linux64/<model>.so`) and `win64` (`binaries/win64/<model>.dll`) are
+//!   built on a Linux host (one shared library serves every model: it is packed once per FMU
+//!   under the model's identifier): the host's release cdylib, and a cross build for
 //!   `x86_64-pc-windows-gnu` with the mingw-w64 linker (`scripts/setup.sh` installs the target,
 //!   `gcc-mingw-w64-x86-64` and the Cargo linker setting in `.cargo/config.toml`).
 //! - `darwin64` is built only on a macOS host (the Apple SDK is not available elsewhere); see
@@ -12,8 +13,6 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
-
-use freexo_fmu::MODEL_IDENTIFIER;
 
 /// The mingw-w64 C compiler that links the win64 DLL (also named in `.cargo/config.toml`).
 pub const MINGW_GCC: &str = "x86_64-w64-mingw32-gcc";
@@ -26,7 +25,7 @@ pub struct Platform {
     pub folder: &'static str,
     /// The file cargo writes for the `freexo-fmu` cdylib.
     cargo_file: &'static str,
-    /// The extension FMI 2.0 prescribes for the binary (`binaries/<folder>/freexo.<ext>`).
+    /// The extension FMI 2.0 prescribes for the binary (`binaries/<folder>/<model>.<ext>`).
     ext: &'static str,
 }
 
@@ -47,9 +46,9 @@ const DARWIN64: Platform = Platform {
 };
 
 impl Platform {
-    /// The binary's path inside the FMU.
-    pub fn entry(&self) -> String {
-        format!("binaries/{}/{MODEL_IDENTIFIER}.{}", self.folder, self.ext)
+    /// The binary's path inside the FMU of the model `model_identifier`.
+    pub fn entry(&self, model_identifier: &str) -> String {
+        format!("binaries/{}/{model_identifier}.{}", self.folder, self.ext)
     }
 }
 
@@ -124,7 +123,7 @@ pub fn build_all(root: &Path, target_dir: &Path) -> anyhow::Result<(Vec<Binary>,
             Ok(binary) => {
                 println!(
                     "xtask: built {} ({} bytes)",
-                    platform.entry(),
+                    platform.folder,
                     binary.bytes.len()
                 );
                 built.push(binary);
@@ -249,9 +248,13 @@ mod tests {
 
     #[test]
     fn entries_follow_fmi2_platform_folders() {
-        assert_eq!(LINUX64.entry(), "binaries/linux64/freexo.so");
-        assert_eq!(WIN64.entry(), "binaries/win64/freexo.dll");
-        assert_eq!(DARWIN64.entry(), "binaries/darwin64/freexo.dylib");
+        assert_eq!(LINUX64.entry("freexo"), "binaries/linux64/freexo.so");
+        assert_eq!(WIN64.entry("freexo"), "binaries/win64/freexo.dll");
+        assert_eq!(DARWIN64.entry("freexo"), "binaries/darwin64/freexo.dylib");
+        assert_eq!(
+            WIN64.entry("freexo_plant"),
+            "binaries/win64/freexo_plant.dll"
+        );
     }
 
     #[test]

@@ -10,10 +10,10 @@ use std::ptr;
 use fmi_sys::fmi2::*;
 
 use super::{Component, Logger, SavedState, guard, opt_str, slice, slice_mut};
-use crate::instance::{Instance, Status};
+use crate::instance::Status;
+use crate::models;
 use crate::resources::resource_dir_from_uri;
 use crate::state_machine::{Function, State};
-use crate::vars::GUID;
 
 // ---------------------------------------------------------------- no instance needed ----
 
@@ -29,8 +29,9 @@ pub extern "C" fn fmi2GetVersion() -> *const c_char {
     c"2.0".as_ptr()
 }
 
-/// `fmi2Instantiate`: checks type, GUID and arguments, parses the resource URI and returns a
-/// new, independent instance (NULL on error, after a log message).
+/// `fmi2Instantiate`: checks type and arguments, picks the model by the GUID
+/// ([`models::instantiate`]; an unknown GUID is an error naming it), parses the resource URI
+/// and returns a new, independent instance (NULL on error, after a log message).
 ///
 /// # Safety
 /// Pointer arguments are NULL or valid per the FMI 2.0 standard.
@@ -64,10 +65,6 @@ pub unsafe extern "C" fn fmi2Instantiate(
             Some(format!(
                 "fmi2Instantiate: fmuType = {fmu_type}: this FMU supports co-simulation only"
             ))
-        } else if guid != Some(GUID) {
-            Some(format!(
-                "fmi2Instantiate: GUID {guid:?} does not match this binary's {GUID}"
-            ))
         } else {
             None
         };
@@ -80,9 +77,16 @@ pub unsafe extern "C" fn fmi2Instantiate(
             logger.error(&format!("fmi2Instantiate: {e}"));
             return ptr::null_mut();
         }
+        let instance = match models::instantiate(guid, resource_dir) {
+            Ok(i) => i,
+            Err(e) => {
+                logger.error(&format!("fmi2Instantiate: {e}"));
+                return ptr::null_mut();
+            }
+        };
         let comp = Box::new(Component {
             state: State::Instantiated,
-            instance: Instance::new(resource_dir),
+            instance,
             logger,
             strings: Vec::new(),
         });
@@ -167,7 +171,7 @@ pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2St
     guard(c, Function::EnterInitializationMode, |_| Status::Ok)
 }
 
-/// `fmi2ExitInitializationMode`: loads the resources and builds the controller.
+/// `fmi2ExitInitializationMode`: loads the resources and builds the model's engine.
 ///
 /// # Safety
 /// `c` as for every instance function.
@@ -362,7 +366,10 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, state: *mut fmi2FMUst
         let Some(slot) = (unsafe { state.as_mut() }) else {
             return comp.null_argument("fmi2GetFMUstate", "FMUstate");
         };
-        let saved = comp.saved_state();
+        let saved = match comp.saved_state() {
+            Ok(s) => s,
+            Err(st) => return st,
+        };
         // SAFETY: a non-null `*slot` is a SavedState we allocated.
         match unsafe { slot.cast::<SavedState>().as_mut() } {
             Some(old) => *old = saved,

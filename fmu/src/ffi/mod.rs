@@ -6,8 +6,9 @@
 //! transition (`state_machine::next_state`) last. A panic becomes fmi2Fatal and a log message,
 //! never an unwind into the host.
 //!
-//! This module never touches model fields: it owns the FMI-level wrapper [`Component`] (state
-//! machine state, logger, string buffers) around an [`Instance`].
+//! This module never touches model fields, and it names no model: it owns the FMI-level wrapper
+//! [`Component`] (state machine state, logger, string buffers) around a `Box<dyn Fmu>`, the
+//! instance of whichever model of [`crate::models`] `fmi2Instantiate` picked by its GUID.
 
 pub mod exports;
 
@@ -20,7 +21,7 @@ use fmi_sys::fmi2::{
     fmi2String,
 };
 
-use crate::instance::{Instance, Log, LogKind, Snapshot, Status};
+use crate::instance::{Fmu, Log, LogKind, Snapshot, Status};
 use crate::state_machine::{self, Function, Outcome, State};
 use crate::vars::LOG_CATEGORIES;
 
@@ -124,7 +125,7 @@ impl Log for Logger {
     }
 }
 
-/// A saved FMU state: the machine state plus the model's snapshot.
+/// A saved FMU state: the model's GUID, the machine state and the instance's snapshot.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub(crate) struct SavedState {
     guid: String,
@@ -135,7 +136,7 @@ pub(crate) struct SavedState {
 /// The FMI-level wrapper of one instance (what an `fmi2Component` points to).
 pub(crate) struct Component {
     state: State,
-    instance: Instance,
+    instance: Box<dyn Fmu>,
     logger: Logger,
     /// Buffers behind the pointers returned by the last `fmi2GetString`.
     strings: Vec<CString>,
@@ -254,20 +255,27 @@ impl Component {
         Status::Error
     }
 
-    fn saved_state(&self) -> SavedState {
-        SavedState {
-            guid: crate::vars::GUID.to_string(),
-            state: self.state,
-            snapshot: self.instance.snapshot(),
+    fn saved_state(&self) -> Result<SavedState, Status> {
+        match self.instance.snapshot() {
+            Ok(snapshot) => Ok(SavedState {
+                guid: self.instance.spec().guid.to_string(),
+                state: self.state,
+                snapshot,
+            }),
+            Err(e) => {
+                self.logger.error(&format!("fmi2GetFMUstate: {e}"));
+                Err(Status::Error)
+            }
         }
     }
 
     fn restore(&mut self, s: &SavedState) -> Status {
-        if s.guid != crate::vars::GUID {
+        let guid = self.instance.spec().guid;
+        if s.guid != guid {
             self.logger.error(&format!(
-                "FMU state belongs to GUID {}, not {}",
+                "FMU state belongs to GUID {}, not {guid} ({})",
                 s.guid,
-                crate::vars::GUID
+                self.instance.spec().model_identifier
             ));
             return Status::Error;
         }
@@ -288,7 +296,11 @@ mod tests {
     fn a_panic_in_a_body_becomes_fatal_and_blocks_all_but_free() {
         let comp = Box::new(Component {
             state: State::StepComplete,
-            instance: Instance::new(Err("none".into())),
+            instance: crate::models::instantiate(
+                Some(crate::models::controller::GUID),
+                Err("none".into()),
+            )
+            .unwrap(),
             logger: Logger::new(None, "t", true),
             strings: Vec::new(),
         });
