@@ -201,7 +201,7 @@ pub struct Controller {
 }
 
 /// The home pose: every joint at 0 clamped into its limits (θ6 = 0 is the extended elbow).
-fn home_of(model: &KinematicModel) -> Joints {
+pub(crate) fn home_of(model: &KinematicModel) -> Joints {
     model.clamp_to_limits(&Joints::zeros())
 }
 

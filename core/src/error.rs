@@ -152,4 +152,21 @@ pub enum Error {
         /// What was expected.
         reason: String,
     },
+
+    // --- plant (issue 15) ---
+    /// The plant's integration left the finite numbers (a too coarse sub-step or a
+    /// pathological command); the plant state is unchanged.
+    #[error(
+        "plant diverged at t = {time_s} s: {quantity} of joint {joint} = {value} (lower substep_s or end_stop_stiffness_n_m_per_rad)"
+    )]
+    PlantDiverged {
+        /// Simulated time at the end of the failed step, s.
+        time_s: f64,
+        /// Which output (`theta_rad`, `velocity_rad_s`, `torque_n_m`).
+        quantity: &'static str,
+        /// Joint number, 1..=7.
+        joint: usize,
+        /// The non-finite value.
+        value: f64,
+    },
 }

@@ -4,7 +4,8 @@
 //! `../shared/reference/` and the project's `CONVENTIONS.md`): the kinematic model, forward
 //! kinematics and the geometric Jacobian, damped least squares, J-IK and CTPPG-IK, the MLS-SVR
 //! shoulder-girdle predictor and its polynomial baseline, filters, metrics and the human
-//! kinematics that turn landmarks into angles.
+//! kinematics that turn landmarks into angles, and the plant (the exoskeleton with the wearer's
+//! arm as position-servoed rigid bodies, [`plant`]) that closes the loop in simulation.
 //!
 //! User guide: `docs/library.md` in the repository (walk-through, measured accuracy); the
 //! reasons behind the numerics are in `docs/design.md`.
@@ -43,3 +44,7 @@ pub use poly::PolyBaseline;
 
 // --- human kinematics (issue 5) ---
 pub mod human;
+
+// --- the plant: exoskeleton + arm dynamics (issue 15) ---
+pub mod plant;
+pub use plant::{Plant, PlantConfig, PlantOutput, PlantState};
