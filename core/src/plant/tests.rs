@@ -447,119 +447,59 @@ fn state_round_trip_resumes_bit_exactly() {
     }
     let saved = a.state();
     let json = serde_json::to_string(&saved).unwrap();
-    let tail_a: Vec<PlantOutput> = cmds[200..]
-        .iter()
-        .map(|c| {
-            a.step(c, 1e-3).unwrap();
-            a.output()
-        })
-        .collect();
+    let follow = |p: &mut Plant| -> Vec<PlantOutput> {
+        cmds[200..]
+            .iter()
+            .map(|c| {
+                p.step(c, 1e-3).unwrap();
+                p.output()
+            })
+            .collect()
+    };
+    let tail_a = follow(&mut a);
     let mut b = plant(config);
     b.set_state(serde_json::from_str(&json).unwrap()).unwrap();
     assert_eq!(b.state(), saved);
-    let tail_b: Vec<PlantOutput> = cmds[200..]
-        .iter()
-        .map(|c| {
-            b.step(c, 1e-3).unwrap();
-            b.output()
-        })
-        .collect();
-    assert_eq!(tail_a, tail_b);
+    assert_eq!(tail_a, follow(&mut b));
     assert_eq!(a.state(), b.state());
 }
 
 #[test]
 fn invalid_config_and_input_name_the_field_and_value() {
+    let with = |edit: fn(&mut PlantConfig)| {
+        let mut c = PlantConfig::default();
+        edit(&mut c);
+        c
+    };
     let cases: Vec<(PlantConfig, &str, &str)> = vec![
+        (with(|c| c.height_m = 177.0), "height_m", "177"),
+        (with(|c| c.mass_kg = f64::NAN), "mass_kg", "NaN"),
+        (with(|c| c.bandwidth_hz = 0.0), "bandwidth_hz", "0"),
+        (with(|c| c.damping_ratio = -0.5), "damping_ratio", "-0.5"),
         (
-            PlantConfig {
-                height_m: 177.0,
-                ..Default::default()
-            },
-            "height_m",
-            "177",
-        ),
-        (
-            PlantConfig {
-                mass_kg: f64::NAN,
-                ..Default::default()
-            },
-            "mass_kg",
-            "NaN",
-        ),
-        (
-            PlantConfig {
-                bandwidth_hz: 0.0,
-                ..Default::default()
-            },
-            "bandwidth_hz",
-            "0",
-        ),
-        (
-            PlantConfig {
-                damping_ratio: -0.5,
-                ..Default::default()
-            },
-            "damping_ratio",
-            "-0.5",
-        ),
-        (
-            PlantConfig {
-                torque_limit_n_m: -1.0,
-                ..Default::default()
-            },
+            with(|c| c.torque_limit_n_m = -1.0),
             "torque_limit_n_m",
             "-1",
         ),
         (
-            PlantConfig {
-                velocity_limit_scale: 0.0,
-                ..Default::default()
-            },
+            with(|c| c.velocity_limit_scale = 0.0),
             "velocity_limit_scale",
             "0",
         ),
         (
-            PlantConfig {
-                end_stop_stiffness_n_m_per_rad: f64::INFINITY,
-                ..Default::default()
-            },
+            with(|c| c.end_stop_stiffness_n_m_per_rad = f64::INFINITY),
             "end_stop_stiffness_n_m_per_rad",
             "inf",
         ),
+        (with(|c| c.substep_s = 0.0), "substep_s", "0"),
+        (with(|c| c.noise_std_rad = -1e-3), "noise_std_rad", "-0.001"),
         (
-            PlantConfig {
-                substep_s: 0.0,
-                ..Default::default()
-            },
-            "substep_s",
-            "0",
-        ),
-        (
-            PlantConfig {
-                noise_std_rad: -1e-3,
-                ..Default::default()
-            },
-            "noise_std_rad",
-            "-0.001",
-        ),
-        (
-            PlantConfig {
-                quantisation_rad: f64::NAN,
-                ..Default::default()
-            },
+            with(|c| c.quantisation_rad = f64::NAN),
             "quantisation_rad",
             "NaN",
         ),
         // Valid on its own, but too coarse for a 10 Hz servo with 1e4 N·m/rad stops.
-        (
-            PlantConfig {
-                substep_s: 5e-3,
-                ..Default::default()
-            },
-            "substep_s",
-            "0.005",
-        ),
+        (with(|c| c.substep_s = 5e-3), "substep_s", "0.005"),
     ];
     for (config, field, value) in cases {
         let msg = Plant::new(model(), config).unwrap_err().to_string();
