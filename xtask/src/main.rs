@@ -20,6 +20,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use freexo_fmu::model::Spec;
+use freexo_fmu::vars::Causality;
 use freexo_fmu::{docs, engine, models, render_documentation, render_model_description};
 
 mod platforms;
@@ -145,9 +146,19 @@ fn fmu(args: &[String]) -> anyhow::Result<()> {
     for note in &left_out {
         println!("  left out: {note}");
     }
-    // 4. The fmpy tests' input: a synthetic ADL wrist trajectory (10 s at 1 ms).
+    // 4. The fmpy tests' input: a synthetic ADL wrist trajectory (10 s at 1 ms) ...
     let csv = out.with_file_name("adl_wrist.csv");
     write_atomic(&csv, engine::adl_trajectory_csv(10.0).as_bytes())?;
+    println!("xtask: wrote {}", csv.display());
+    // ... and the plant tests' input: the joint angles of the same motion as commands.
+    let commands: Vec<&str> = models::plant::table()
+        .iter()
+        .filter(|v| v.causality == Causality::Input)
+        .map(|v| v.name)
+        .collect();
+    let csv = out.with_file_name("adl_theta.csv");
+    let rows = engine::adl_theta_rows(10.0);
+    write_atomic(&csv, engine::rows_csv(&commands, &rows).as_bytes())?;
     println!("xtask: wrote {}", csv.display());
     Ok(())
 }

@@ -12,17 +12,20 @@ use crate::instance::{Fmu, Instance};
 use crate::model::{Model, Spec};
 
 pub mod controller;
+pub mod plant;
 
 /// The specs of every model, the controller first.
-pub static SPECS: &[&Spec] = &[&controller::SPEC];
+pub static SPECS: &[&Spec] = &[&controller::SPEC, &plant::SPEC];
 
 fn boxed<M: Model>(resource_dir: Result<PathBuf, String>) -> Box<dyn Fmu> {
     Box::new(Instance::<M>::new(resource_dir))
 }
 
 /// `(GUID, constructor)` of every model.
-static CONSTRUCTORS: &[(&str, fn(Result<PathBuf, String>) -> Box<dyn Fmu>)] =
-    &[(controller::GUID, boxed::<controller::ControllerFmu>)];
+static CONSTRUCTORS: &[(&str, fn(Result<PathBuf, String>) -> Box<dyn Fmu>)] = &[
+    (controller::GUID, boxed::<controller::ControllerFmu>),
+    (plant::GUID, boxed::<plant::PlantFmu>),
+];
 
 /// A new instance of the model whose GUID is `guid`, or an error naming the GUID and the ones
 /// this binary serves.
@@ -71,6 +74,7 @@ mod tests {
             .err()
             .unwrap();
         assert!(e.contains("{wrong}") && e.contains(controller::GUID), "{e}");
+        assert!(e.contains(plant::GUID), "{e}");
         assert!(instantiate(None, Err("none".into())).is_err());
     }
 }
