@@ -1,6 +1,7 @@
 /*
- * fmu_check: a small FMI 2.0 co-simulation importer in plain C that loads the freexo binary of
- * an unpacked FMU and runs the checks the fmpy tests (tests/python/test_fmu.py) run: the ADL
+ * fmu_check: a small FMI 2.0 co-simulation importer in plain C that loads the binary of an
+ * unpacked freexo FMU (the controller `freexo` or the plant `freexo_plant`: one shared library
+ * under two names) and runs the checks the fmpy tests (tests/python/test_fmu.py) run: the ADL
  * trajectory replay, the misuse checks and the state save/restore checks.
  *
  * The same source builds for Linux (cc, dlopen: binaries/linux64/freexo.so) and for Windows
@@ -10,12 +11,16 @@
  * usage: fmu_check <unzipped FMU dir> <config> <trajectory.csv> <theta_out.csv>
  *   <unzipped FMU dir>: a native absolute path (C:\... or Z:\... on Windows), used both to load
  *     the binary and to build the resource URI file:///.../resources (percent-encoded);
- *   <config>: lines `guid <GUID>` and `vr <name> <value reference>` (written by the test from
- *     modelDescription.xml);
- *   <trajectory.csv>: time + 7 wrist target columns per 1 ms (target/fmu/adl_wrist.csv);
- *   <theta_out.csv>: written with θ1..θ7 (rad, %.17g) after each of the REPLAY_STEPS steps.
- * Prints `PASS <check>` or `FAIL <check>: <reason>` per check; the exit code is the number of
- * failed checks (2 for a usage or set-up error before any check ran: `SETUP <reason>`).
+ *   <config>: lines `model <freexo|freexo_plant>` (the model identifier: the binary's name and
+ *     which inputs, outputs and model-specific checks apply), `guid <GUID>` and
+ *     `vr <name> <value reference>` (written by the test from modelDescription.xml);
+ *   <trajectory.csv>: time + the 7 input columns per 1 ms (the controller: wrist targets,
+ *     target/fmu/adl_wrist.csv; the plant: joint commands, target/fmu/adl_theta.csv);
+ *   <theta_out.csv>: written with the first 7 outputs (the controller's θ1..θ7, the plant's
+ *     measured θ1..θ7; rad, %.17g) after each of the REPLAY_STEPS steps.
+ * Prints `PASS <check>`, `FAIL <check>: <reason>` or `SKIP <check>` (a check of the other
+ * model) per check; the exit code is the number of failed checks (2 for a usage or set-up
+ * error before any check ran: `SETUP <reason>`).
  *
  * The FMI 2.0 types are declared here (fmi2TypesPlatform.h / fmi2FunctionTypes.h, "default"
  * platform) so that the importer needs no header beyond the C library and the OS loader.
@@ -29,11 +34,13 @@
 
 #ifdef _WIN32
 #include <windows.h>
-#define BINARY_SUBPATH "\\binaries\\win64\\freexo.dll"
+#define BINARY_DIR "\\binaries\\win64\\"
+#define BINARY_EXT ".dll"
 #else
 #include <dlfcn.h>
 #include <pthread.h>
-#define BINARY_SUBPATH "/binaries/linux64/freexo.so"
+#define BINARY_DIR "/binaries/linux64/"
+#define BINARY_EXT ".so"
 #endif
 
 /* ---- FMI 2.0 types ("default" platform) ---------------------------------------------- */
@@ -128,21 +135,42 @@ static int load(const char *path, char *err, size_t n) {
 #define TICK 0.001
 #define MAX_ROWS 20000
 #define N_THETA 7
-#define N_OUT 9 /* θ1..θ7, orientation_error, girdle_error_1 (as test_fmu.py's outputs()) */
+#define N_OUT 9 /* the outputs test_fmu.py's tests compare (Case.compared there) */
 
 static double traj[MAX_ROWS][7];
 static int n_rows;
 static char guid[128];
+static char model[64];
 static char resource_uri[4096];
 static char unzipped[2048];
 
-static const char *const INPUT_NAMES[7] = {"target_px", "target_py", "target_pz", "target_qw",
-                                           "target_qx", "target_qy", "target_qz"};
-static const char *const OUT_NAMES[N_OUT] = {"theta_1", "theta_2", "theta_3",
-                                             "theta_4", "theta_5", "theta_6",
-                                             "theta_7", "orientation_error", "girdle_error_1"};
+/* What differs between the two models: inputs, compared outputs, an output (the first), a
+   parameter fixed after initialisation with a valid value, the parameter naming a resource. */
+static const struct Model {
+    const char *identifier;
+    const char *inputs[7];
+    const char *outputs[N_OUT];
+    const char *fixed_parameter;
+    double fixed_value;
+    const char *resource_parameter;
+} MODELS[] = {
+    {"freexo",
+     {"target_px", "target_py", "target_pz", "target_qw", "target_qx", "target_qy", "target_qz"},
+     {"theta_1", "theta_2", "theta_3", "theta_4", "theta_5", "theta_6", "theta_7",
+      "orientation_error", "girdle_error_1"},
+     "damping_position", 0.01, "model_file"},
+    {"freexo_plant",
+     {"theta_cmd_1", "theta_cmd_2", "theta_cmd_3", "theta_cmd_4", "theta_cmd_5", "theta_cmd_6",
+      "theta_cmd_7"},
+     {"measured_theta_1", "measured_theta_2", "measured_theta_3", "measured_theta_4",
+      "measured_theta_5", "measured_theta_6", "measured_theta_7", "velocity_6", "torque_6"},
+     "bandwidth_hz", 5.0, "kinematics_file"},
+};
+static const struct Model *m;
+static int is_controller(void) { return strcmp(m->identifier, "freexo") == 0; }
+
 static fmi2ValueReference vr_in[7], vr_out[N_OUT];
-static fmi2ValueReference vr_status, vr_enable, vr_damping_position, vr_model_file;
+static fmi2ValueReference vr_status, vr_enable, vr_fixed_parameter, vr_resource_parameter;
 
 #define MAX_VARS 256
 static struct {
@@ -171,6 +199,7 @@ static int read_config(const char *path) {
     unsigned b;
     while (fscanf(f, "%15s", key) == 1) {
         if (strcmp(key, "guid") == 0 && fscanf(f, "%127s", guid) == 1) continue;
+        if (strcmp(key, "model") == 0 && fscanf(f, "%63s", model) == 1) continue;
         if (strcmp(key, "vr") == 0 && n_vars < MAX_VARS && fscanf(f, "%63s %u", a, &b) == 2) {
             strcpy(vars[n_vars].name, a);
             vars[n_vars++].vr = b;
@@ -181,12 +210,19 @@ static int read_config(const char *path) {
         return 0;
     }
     fclose(f);
+    for (size_t i = 0; i < sizeof MODELS / sizeof MODELS[0]; i++)
+        if (strcmp(MODELS[i].identifier, model) == 0) m = &MODELS[i];
+    if (!m) {
+        printf("SETUP the config names no known model (`model %s`)\n", model);
+        return 0;
+    }
     int ok = guid[0] != 0;
-    for (int j = 0; j < 7; j++) ok = ok && lookup(INPUT_NAMES[j], &vr_in[j]);
-    for (int j = 0; j < N_OUT; j++) ok = ok && lookup(OUT_NAMES[j], &vr_out[j]);
-    return ok && lookup("status", &vr_status) && lookup("enable", &vr_enable) &&
-           lookup("damping_position", &vr_damping_position) &&
-           lookup("model_file", &vr_model_file);
+    for (int j = 0; j < 7; j++) ok = ok && lookup(m->inputs[j], &vr_in[j]);
+    for (int j = 0; j < N_OUT; j++) ok = ok && lookup(m->outputs[j], &vr_out[j]);
+    return ok && lookup("status", &vr_status) &&
+           (!is_controller() || lookup("enable", &vr_enable)) &&
+           lookup(m->fixed_parameter, &vr_fixed_parameter) &&
+           lookup(m->resource_parameter, &vr_resource_parameter);
 }
 
 static int read_trajectory(const char *path) {
@@ -400,11 +436,11 @@ static int check_unknown_value_reference_and_setting_an_output_are_errors(void) 
     FAILS(fmi.GetReal(c, &unknown, 1, &x));
     OK(fmi.Reset(c));
     REQUIRE(start(c, 0.0), "restart failed");
-    FAILS(fmi.SetReal(c, &vr_out[0], 1, &x)); /* theta_1 is an output */
+    FAILS(fmi.SetReal(c, &vr_out[0], 1, &x)); /* an output */
     OK(fmi.Reset(c));
     REQUIRE(start(c, 0.0), "restart failed");
-    x = 0.01;
-    FAILS(fmi.SetReal(c, &vr_damping_position, 1, &x)); /* fixed after initialisation */
+    x = m->fixed_value;
+    FAILS(fmi.SetReal(c, &vr_fixed_parameter, 1, &x)); /* fixed after initialisation */
     REQUIRE(logged(fmi2Error, "100000") && logged(fmi2Error, "output") &&
                 logged(fmi2Error, "fixed"),
             "the error messages do not name 100000, output and fixed");
@@ -413,6 +449,7 @@ static int check_unknown_value_reference_and_setting_an_output_are_errors(void) 
 }
 
 static int check_nan_and_non_unit_quaternion_hold_last_output_with_warning(void) {
+    if (!is_controller()) return -1;
     fmi2Component c = instantiate_uri("nan", resource_uri, 1);
     REQUIRE(c && start(c, 0.0), "set-up failed");
     double good[N_OUT], now[N_OUT];
@@ -437,6 +474,7 @@ static int check_nan_and_non_unit_quaternion_hold_last_output_with_warning(void)
 }
 
 static int check_disabled_holds_outputs(void) {
+    if (!is_controller()) return -1;
     fmi2Component c = instantiate("off");
     REQUIRE(c && start(c, 0.0), "set-up failed");
     double good[N_OUT], now[N_OUT];
@@ -448,6 +486,27 @@ static int check_disabled_holds_outputs(void) {
     OK(fmi.DoStep(c, 0.001, TICK, 1));
     REQUIRE(outputs(c, now) && memcmp(now, good, sizeof good) == 0, "outputs not held");
     REQUIRE(status_of(c) == 4, "status %d, expected 4", status_of(c));
+    fmi.FreeInstance(c);
+    return 1;
+}
+
+/* The plant: a non-finite command holds the last valid one (fmi2Warning, status 3, finite
+   outputs). */
+static int check_non_finite_command_holds_the_last_one_with_warning(void) {
+    if (is_controller()) return -1;
+    fmi2Component c = instantiate_uri("nan", resource_uri, 1);
+    REQUIRE(c && start(c, 0.0), "set-up failed");
+    double now[N_OUT], nan = NAN;
+    REQUIRE(set_target(c, 0) && fmi.DoStep(c, 0.0, TICK, 1) == fmi2OK, "first step failed");
+    OK(fmi.SetReal(c, &vr_in[5], 1, &nan));
+    REQUIRE(fmi.DoStep(c, 0.001, TICK, 0) == fmi2Warning, "NaN command: not a warning");
+    REQUIRE(status_of(c) == 3, "NaN command: status %d, expected 3", status_of(c));
+    REQUIRE(outputs(c, now), "outputs");
+    for (int j = 0; j < N_OUT; j++) REQUIRE(isfinite(now[j]), "output %d not finite", j);
+    REQUIRE(logged(fmi2Warning, "theta_cmd"), "no warning naming theta_cmd");
+    REQUIRE(set_target(c, 2), "set command");
+    OK(fmi.DoStep(c, 0.002, TICK, 1));
+    REQUIRE(status_of(c) == 1, "no recovery after a valid command: status %d", status_of(c));
     fmi.FreeInstance(c);
     return 1;
 }
@@ -639,7 +698,7 @@ static int check_missing_resource_file_fails_initialisation_naming_it(void) {
     fmi2Component c = instantiate("m");
     REQUIRE(c, "instantiate failed");
     fmi2String name = "no_such_model.json";
-    OK(fmi.SetString(c, &vr_model_file, 1, &name));
+    OK(fmi.SetString(c, &vr_resource_parameter, 1, &name));
     OK(fmi.SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0));
     OK(fmi.EnterInitializationMode(c));
     FAILS(fmi.ExitInitializationMode(c));
@@ -676,6 +735,7 @@ static const struct {
     CHECK(unknown_value_reference_and_setting_an_output_are_errors),
     CHECK(nan_and_non_unit_quaternion_hold_last_output_with_warning),
     CHECK(disabled_holds_outputs),
+    CHECK(non_finite_command_holds_the_last_one_with_warning),
     CHECK(wrong_guid_and_null_resource_location_fail_instantiation),
     CHECK(resource_uri_forms),
     CHECK(logger_is_called_with_percent_s_and_own_name),
@@ -706,7 +766,7 @@ int main(int argc, char **argv) {
     make_uri("file:///", unzipped, resource_uri, sizeof resource_uri);
 
     char path[2300], err[2600];
-    snprintf(path, sizeof path, "%s%s", unzipped, BINARY_SUBPATH);
+    snprintf(path, sizeof path, "%s%s%s%s", unzipped, BINARY_DIR, m->identifier, BINARY_EXT);
     if (!load(path, err, sizeof err)) {
         printf("SETUP %s\n", err);
         return 2;
@@ -729,7 +789,10 @@ int main(int argc, char **argv) {
     for (size_t i = 0; i < sizeof CHECKS / sizeof CHECKS[0]; i++) {
         n_logs = 0;
         why[0] = 0;
-        if (CHECKS[i].run()) {
+        int r = CHECKS[i].run();
+        if (r < 0) {
+            printf("SKIP %s (not a check of %s)\n", CHECKS[i].name, m->identifier);
+        } else if (r) {
             printf("PASS %s\n", CHECKS[i].name);
         } else {
             printf("FAIL %s: %s\n", CHECKS[i].name, why);

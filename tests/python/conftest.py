@@ -7,7 +7,8 @@ shipped model file (fmu/resources/girdle-model.json, the demo's trained model) w
 target table the FMU is fed: FK(θb) of the trial's baseline joint angles, one row per 60 Hz
 frame, linearly interpolated to the 1 ms ticks by both fmpy and `freexo ik`. The packed FMU
 (target/fmu/freexo.fmu, override FREEXO_FMU; it ships the same model) is simulated by fmpy for
-10 s at 1 ms steps and 1 ms output interval.
+10 s at 1 ms steps and 1 ms output interval. The plant FMU target/fmu/freexo_plant.fmu
+(FREEXO_PLANT_FMU) is packed beside it.
 """
 import json
 import os
@@ -21,6 +22,9 @@ from fmpy import simulate_fmu
 
 ROOT = Path(__file__).resolve().parents[2]
 FMU = Path(os.environ.get("FREEXO_FMU", ROOT / "target" / "fmu" / "freexo.fmu"))
+# The plant FMU `cargo xtask fmu` packs beside freexo.fmu (the same shared library, its own
+# model description and GUID); override with FREEXO_PLANT_FMU.
+PLANT_FMU = Path(os.environ.get("FREEXO_PLANT_FMU", FMU.parent / "freexo_plant.fmu"))
 BIN = Path(os.environ.get("FREEXO_BIN", ROOT / "target" / "release" / "freexo"))
 SHIPPED_MODEL = ROOT / "fmu" / "resources" / "girdle-model.json"
 SESSION2 = ROOT / "datasets" / "synthetic" / "c3d" / "session2"
@@ -31,6 +35,12 @@ OUTPUTS = THETAS + [
     "phi_ed", "phi_pr", "phi_po", "phi_az", "orientation_error", "position_error",
     "girdle_error_1", "girdle_error_2", "iterations", "status", "converged",
 ]
+PLANT_INPUTS = [f"theta_cmd_{i}" for i in range(1, 8)]
+PLANT_MEASURED = [f"measured_theta_{i}" for i in range(1, 8)]
+PLANT_OUTPUTS = (
+    PLANT_MEASURED + [f"velocity_{i}" for i in range(1, 8)] + [f"torque_{i}" for i in range(1, 8)]
+    + ["status"]
+)
 TICK_S = 1e-3
 DURATION_S = 10.0
 

@@ -1,20 +1,25 @@
-"""Co-simulation tests of the packed FMU (run by scripts/test.sh after `cargo xtask fmu`).
+"""Co-simulation tests of the packed FMUs (run by scripts/test.sh after `cargo xtask fmu`).
 
-The FMU is target/fmu/freexo.fmu (override with FREEXO_FMU). The 10 s `simulate_fmu` run is the
-dataset trial replay of conftest.py (session 2 reach to mouth of the committed synthetic sample,
-wrist targets written by `freexo ik --fmu-inputs`). The misuse and state tests step instances by
-hand along the synthetic ADL wrist trajectory `cargo xtask fmu` writes beside the FMU
-(target/fmu/adl_wrist.csv: time + wrist target pose per 1 ms, FK of the shipped kinematic model
-along smooth joint motions).
+The controller FMU is target/fmu/freexo.fmu (override with FREEXO_FMU), the plant FMU
+target/fmu/freexo_plant.fmu beside it (FREEXO_PLANT_FMU): one shared library, two models. The
+10 s `simulate_fmu` run of the controller is the dataset trial replay of conftest.py (session 2
+reach to mouth of the committed synthetic sample, wrist targets written by `freexo ik
+--fmu-inputs`). The misuse and state tests run on both FMUs (parametrised: `[freexo]`,
+`[freexo_plant]`) and step instances by hand along the synthetic ADL motion `cargo xtask fmu`
+writes beside the FMUs: the controller along its wrist targets (target/fmu/adl_wrist.csv: time
++ wrist target pose per 1 ms, FK of the shipped kinematic model along smooth joint motions),
+the plant along the joint angles of the same motion as its commands (target/fmu/adl_theta.csv).
 """
 
 import ctypes
 import shutil
 import threading
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
+from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi2 import (
     FMU2Slave,
     fmi2CallbackFunctions,
@@ -25,9 +30,12 @@ from fmpy.fmi2 import (
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-from conftest import FMU, INPUTS, OUTPUTS, THETAS
+from conftest import (
+    FMU, INPUTS, OUTPUTS, PLANT_FMU, PLANT_INPUTS, PLANT_MEASURED, PLANT_OUTPUTS, THETAS,
+)
 
 CSV = FMU.parent / "adl_wrist.csv"
+PLANT_CSV = FMU.parent / "adl_theta.csv"
 OK, WARNING, DISCARD, ERROR, FATAL = 0, 1, 2, 3, 4
 
 
@@ -58,6 +66,69 @@ def trajectory():
     assert CSV.exists(), f"{CSV} is missing: `cargo xtask fmu` writes it"
     data = np.genfromtxt(CSV, delimiter=",", names=True)
     return data
+
+
+@dataclass(frozen=True)
+class Case:
+    """What the tests that run on every FMU need to know about one of them."""
+
+    path: Path
+    csv: Path
+    inputs: list  # Real inputs, set from the CSV's columns of the same names each step
+    compared: list  # Real outputs compared between runs
+    an_output: str  # setting it is an error
+    a_parameter: tuple  # (name, valid value): fixed after initialisation
+    resource_parameter: str  # names a file in resources/
+    resource_defaults: dict  # String parameters and their start values
+
+
+CASES = {
+    "freexo": Case(
+        FMU, CSV, INPUTS, THETAS + ["orientation_error", "girdle_error_1"], "theta_1",
+        ("damping_position", 0.01), "model_file",
+        {"model_file": b"mlssvr.json", "kinematics_file": b"kinematics.toml"},
+    ),
+    "freexo_plant": Case(
+        PLANT_FMU, PLANT_CSV, PLANT_INPUTS, PLANT_MEASURED + ["velocity_6", "torque_6"],
+        "measured_theta_1", ("bandwidth_hz", 5.0), "kinematics_file",
+        {"kinematics_file": b"kinematics.toml"},
+    ),
+}
+
+
+@dataclass
+class Fmu:
+    """One packed FMU, read and unzipped once per session."""
+
+    case: Case
+    md: object
+    vr: dict
+    unzipped: str
+    rows: np.ndarray
+
+    @property
+    def identifier(self):
+        return self.md.coSimulation.modelIdentifier
+
+
+_FMUS = {}
+
+
+@pytest.fixture(scope="session", params=list(CASES))
+def fmu(request, tmp_path_factory):
+    """Each packed FMU in turn (the tests that take it run once per FMU)."""
+    if request.param not in _FMUS:
+        case = CASES[request.param]
+        assert case.path.exists(), f"{case.path} is missing: run `cargo xtask fmu` first"
+        assert case.csv.exists(), f"{case.csv} is missing: `cargo xtask fmu` writes it"
+        md = read_model_description(str(case.path))
+        d = tmp_path_factory.mktemp(request.param)
+        _FMUS[request.param] = Fmu(
+            case, md, {v.name: v.valueReference for v in md.modelVariables},
+            extract(str(case.path), unzipdir=str(d)),
+            np.genfromtxt(case.csv, delimiter=",", names=True),
+        )
+    return _FMUS[request.param]
 
 
 class Log:
@@ -113,8 +184,8 @@ def outputs(s, vr):
 
 # ------------------------------------------------------------------------------- validate --
 
-def test_fmpy_validate_reports_no_problem(fmu_path):
-    problems = validate_fmu(fmu_path)
+def test_fmpy_validate_reports_no_problem(fmu):
+    problems = validate_fmu(str(fmu.case.path))
     assert problems == [], problems
 
 
@@ -177,19 +248,34 @@ def test_simulated_girdle_joints_follow_prediction(simulated):
 
 
 # ------------------------------------------------------------------------------- misuse --
+# Every test that takes `fmu` runs on both FMUs.
 
-def test_do_step_before_initialisation_is_an_error(md, unzipped, vr):
+def f_slave(f, name="a", log=None, logging_on=False):
+    return slave(f.md, f.unzipped, name=name, log=log, logging_on=logging_on)
+
+
+def set_inputs(s, f, k):
+    """Sets the inputs of row k of the FMU's CSV."""
+    row = f.rows[k % len(f.rows)]
+    s.setReal([f.vr[n] for n in f.case.inputs], [float(row[n]) for n in f.case.inputs])
+
+
+def read(s, f):
+    return np.array(s.getReal([f.vr[n] for n in f.case.compared]))
+
+
+def test_do_step_before_initialisation_is_an_error(fmu):
     log = Log()
-    s = slave(md, unzipped, log=log)
+    s = f_slave(fmu, log=log)
     with pytest.raises(FMICallException):
         s.doStep(0.0, 0.001)
     assert any("not allowed" in m[2] for m in log.errors())
     s.freeInstance()
 
 
-def test_step_size_must_be_a_multiple_of_1ms(md, unzipped, vr):
+def test_step_size_must_be_a_multiple_of_1ms(fmu):
     log = Log()
-    s = slave(md, unzipped, log=log)
+    s = f_slave(fmu, log=log)
     start(s)
     s.doStep(0.0, 0.0010000000000000009)  # fmpy-style jitter: one tick
     s.doStep(0.001, 0.002)  # two ticks
@@ -203,9 +289,9 @@ def test_step_size_must_be_a_multiple_of_1ms(md, unzipped, vr):
     s.freeInstance()
 
 
-def test_communication_point_must_match_instance_time(md, unzipped):
+def test_communication_point_must_match_instance_time(fmu):
     log = Log()
-    s = slave(md, unzipped, log=log)
+    s = f_slave(fmu, log=log)
     start(s, 1.0)
     s.doStep(1.0, 0.001)
     with pytest.raises(FMICallException):
@@ -214,20 +300,21 @@ def test_communication_point_must_match_instance_time(md, unzipped):
     s.freeInstance()
 
 
-def test_unknown_value_reference_and_setting_an_output_are_errors(md, unzipped, vr):
+def test_unknown_value_reference_and_setting_an_output_are_errors(fmu):
     log = Log()
-    s = slave(md, unzipped, log=log)
+    s = f_slave(fmu, log=log)
     start(s)
     with pytest.raises(FMICallException):
         s.getReal([100000])
     s.reset()
     start(s)
     with pytest.raises(FMICallException):
-        s.setReal([vr["theta_1"]], [0.0])
+        s.setReal([fmu.vr[fmu.case.an_output]], [0.0])
     s.reset()
     start(s)
+    name, value = fmu.case.a_parameter
     with pytest.raises(FMICallException):
-        s.setReal([vr["damping_position"]], [0.01])  # parameters are fixed after initialisation
+        s.setReal([fmu.vr[name]], [value])  # parameters are fixed after initialisation
     msgs = " | ".join(m[2] for m in log.errors())
     assert "100000" in msgs and "output" in msgs and "fixed" in msgs, msgs
     s.freeInstance()
@@ -271,34 +358,55 @@ def test_disabled_holds_outputs(md, unzipped, vr, trajectory):
     s.freeInstance()
 
 
-def test_wrong_guid_and_null_resource_location_fail_instantiation(md, unzipped):
+def test_wrong_guid_and_null_resource_location_fail_instantiation(fmu):
     log = Log()
-    s = FMU2Slave(guid="{wrong}", unzipDirectory=unzipped, modelIdentifier="freexo", instanceName="g")
+    s = FMU2Slave(guid="{wrong}", unzipDirectory=fmu.unzipped, modelIdentifier=fmu.identifier,
+                  instanceName="g")
     with pytest.raises(Exception):
         s.instantiate(callbacks=log.callbacks)
-    assert any("GUID" in m[2] for m in log.errors())
+    assert any("GUID" in m[2] and "{wrong}" in m[2] for m in log.errors()), log.messages
     log2 = Log()
-    s2 = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier="freexo", instanceName="n")
-    c = s2.fmi2Instantiate(b"n", 1, md.guid.encode(), None, ctypes.byref(log2.callbacks), 0, 0)
+    s2 = FMU2Slave(guid=fmu.md.guid, unzipDirectory=fmu.unzipped,
+                   modelIdentifier=fmu.identifier, instanceName="n")
+    c = s2.fmi2Instantiate(b"n", 1, fmu.md.guid.encode(), None, ctypes.byref(log2.callbacks), 0, 0)
     assert not c
     assert any("NULL" in m[2] for m in log2.errors()), log2.messages
 
 
-def test_resource_uri_with_spaces_and_percent_encoding(md, unzipped, tmp_path, vr, trajectory):
+def test_one_binary_serves_both_models_by_guid(fmu):
+    """One binary serves both models: each FMU's binary instantiates the other model too when
+    asked for its GUID, and names both GUIDs when asked for an unknown one."""
+    other = next(c for n, c in CASES.items() if n != fmu.identifier)
+    other_md = read_model_description(str(other.path))
+    s = FMU2Slave(guid=other_md.guid, unzipDirectory=fmu.unzipped,
+                  modelIdentifier=fmu.identifier, instanceName="o")
+    s.instantiate()
+    s.freeInstance()
+    log = Log()
+    s = FMU2Slave(guid="{0}", unzipDirectory=fmu.unzipped, modelIdentifier=fmu.identifier,
+                  instanceName="u")
+    with pytest.raises(Exception):
+        s.instantiate(callbacks=log.callbacks)
+    msg = " ".join(m[2] for m in log.errors())
+    assert fmu.md.guid in msg and other_md.guid in msg, msg
+
+
+def test_resource_uri_with_spaces_and_percent_encoding(fmu, tmp_path):
     d = tmp_path / "dir with space"
-    shutil.copytree(unzipped, d)
-    s = FMU2Slave(guid=md.guid, unzipDirectory=str(d), modelIdentifier="freexo", instanceName="sp")
+    shutil.copytree(fmu.unzipped, d)
+    s = FMU2Slave(guid=fmu.md.guid, unzipDirectory=str(d), modelIdentifier=fmu.identifier,
+                  instanceName="sp")
     s.instantiate()  # fmpy passes file:///…/dir%20with%20space/resources
     start(s)
-    set_target(s, vr, trajectory[0])
+    set_inputs(s, fmu, 0)
     s.doStep(0.0, 0.001)
-    assert s.getInteger([vr["status"]])[0] in (1, 2)
+    assert s.getInteger([fmu.vr["status"]])[0] in (1, 2)
     s.freeInstance()
 
 
-def test_logger_is_called_with_percent_s_and_own_name(md, unzipped):
+def test_logger_is_called_with_percent_s_and_own_name(fmu):
     raw = Log(raw=True)
-    s = slave(md, unzipped, name="who%d", log=raw)
+    s = f_slave(fmu, name="who%d", log=raw)
     with pytest.raises(FMICallException):
         s.doStep(0.0, 0.001)
     assert raw.messages and all(m[2] == "%s" for m in raw.messages), raw.messages
@@ -306,9 +414,9 @@ def test_logger_is_called_with_percent_s_and_own_name(md, unzipped):
     s.freeInstance()
 
 
-def test_set_debug_logging_accepts_declared_categories_only(md, unzipped):
+def test_set_debug_logging_accepts_declared_categories_only(fmu):
     log = Log()
-    s = slave(md, unzipped, log=log)
+    s = f_slave(fmu, log=log)
     s.setDebugLogging(True, ["logEvents", "logStatusWarning"])
     with pytest.raises(FMICallException):
         s.setDebugLogging(True, ["noSuchCategory"])
@@ -318,89 +426,106 @@ def test_set_debug_logging_accepts_declared_categories_only(md, unzipped):
 
 # ------------------------------------------------------------------------------- state --
 
-def run(s, vr, traj, t0, n):
+def run(s, f, t0, n):
     out = []
     for k in range(n):
-        set_target(s, vr, traj[t0 + k])
+        set_inputs(s, f, t0 + k)
         s.doStep((t0 + k) * 0.001, 0.001)
-        out.append(outputs(s, vr))
+        out.append(read(s, f))
     return np.array(out)
 
 
-def test_get_set_fmu_state_reproduces_outputs(md, unzipped, vr, trajectory):
-    s = slave(md, unzipped)
+def test_get_set_fmu_state_reproduces_outputs(fmu):
+    s = f_slave(fmu)
     start(s)
-    run(s, vr, trajectory, 0, 200)
+    run(s, fmu, 0, 200)
     state = s.getFMUstate()
-    a = run(s, vr, trajectory, 200, 300)
+    a = run(s, fmu, 200, 300)
     s.setFMUstate(state)
-    b = run(s, vr, trajectory, 200, 300)
+    b = run(s, fmu, 200, 300)
     assert np.array_equal(a, b)
     s.freeFMUstate(state)
     s.freeInstance()
 
 
-def test_serialized_state_restores_into_a_fresh_instance(md, unzipped, vr, trajectory):
-    s = slave(md, unzipped, "s1")
+def test_serialized_state_restores_into_a_fresh_instance(fmu):
+    s = f_slave(fmu, "s1")
     start(s)
-    run(s, vr, trajectory, 0, 150)
+    run(s, fmu, 0, 150)
     state = s.getFMUstate()
     blob = s.serializeFMUstate(state)
-    a = run(s, vr, trajectory, 150, 200)
-    t = slave(md, unzipped, "s2")
+    a = run(s, fmu, 150, 200)
+    t = f_slave(fmu, "s2")
     st = t.deSerializeFMUstate(blob)
     t.setFMUstate(st)
-    b = run(t, vr, trajectory, 150, 200)
+    b = run(t, fmu, 150, 200)
     assert np.array_equal(a, b)
     for x, y in ((s, state), (t, st)):
         x.freeFMUstate(y)
         x.freeInstance()
 
 
-def test_reset_returns_to_just_instantiated(md, unzipped, vr, trajectory):
-    s = slave(md, unzipped)
+def test_a_state_of_the_other_model_is_refused(fmu):
+    other = next(c for n, c in CASES.items() if n != fmu.identifier)
+    other_md = read_model_description(str(other.path))
+    o = FMU2Slave(guid=other_md.guid, unzipDirectory=fmu.unzipped,
+                  modelIdentifier=fmu.identifier, instanceName="other")
+    o.instantiate()
+    blob = o.serializeFMUstate(o.getFMUstate())
+    log = Log()
+    s = f_slave(fmu, "me", log=log)
+    st = s.deSerializeFMUstate(blob)
+    with pytest.raises(FMICallException):
+        s.setFMUstate(st)
+    assert any("GUID" in m[2] for m in log.errors()), log.messages
+    o.freeInstance()
+    s.freeInstance()
+
+
+def test_reset_returns_to_just_instantiated(fmu):
+    s = f_slave(fmu)
     start(s)
-    a = run(s, vr, trajectory, 0, 100)
+    a = run(s, fmu, 0, 100)
     s.reset()
     start(s)
-    b = run(s, vr, trajectory, 0, 100)
+    b = run(s, fmu, 0, 100)
     assert np.array_equal(a, b)
     s.freeInstance()
 
 
-def test_two_instances_do_not_interfere(md, unzipped, vr, trajectory):
-    alone = slave(md, unzipped, "alone")
+def test_two_instances_do_not_interfere(fmu):
+    alone = f_slave(fmu, "alone")
     start(alone)
-    ref = run(alone, vr, trajectory, 0, 300)
+    ref = run(alone, fmu, 0, 300)
     alone.freeInstance()
 
-    a = slave(md, unzipped, "a")
-    b = slave(md, unzipped, "b")
+    a = f_slave(fmu, "a")
+    b = f_slave(fmu, "b")
     start(a)
     start(b)
     out_a = []
     for k in range(300):
-        set_target(a, vr, trajectory[k])
-        set_target(b, vr, trajectory[(5000 + 7 * k) % len(trajectory)])
+        set_inputs(a, fmu, k)
+        set_inputs(b, fmu, 5000 + 7 * k)
         b.doStep(k * 0.001, 0.001)
         a.doStep(k * 0.001, 0.001)
-        out_a.append(outputs(a, vr))
+        out_a.append(read(a, fmu))
     assert np.array_equal(np.array(out_a), ref)
     a.freeInstance()
     b.freeInstance()
 
 
-def test_instances_in_threads_are_independent(md, unzipped, vr, trajectory):
-    ref = slave(md, unzipped, "ref")
+def test_instances_in_threads_are_independent(fmu):
+    ref = f_slave(fmu, "ref")
     start(ref)
-    expected = run(ref, vr, trajectory, 0, 400)
+    expected = run(ref, fmu, 0, 400)
     ref.freeInstance()
     results = {}
 
     def worker(i):
-        s = slave(md, unzipped, f"t{i}")
+        s = f_slave(fmu, f"t{i}")
         start(s)
-        results[i] = run(s, vr, trajectory, 0, 400)
+        results[i] = run(s, fmu, 0, 400)
         s.freeInstance()
 
     threads = [threading.Thread(target=worker, args=(i,)) for i in range(4)]
@@ -412,34 +537,230 @@ def test_instances_in_threads_are_independent(md, unzipped, vr, trajectory):
         assert np.array_equal(results[i], expected), i
 
 
-def test_missing_resource_file_fails_initialisation_naming_it(md, unzipped, vr):
+def test_missing_resource_file_fails_initialisation_naming_it(fmu):
     log = Log()
-    s = slave(md, unzipped, log=log)
-    s.setString([vr["model_file"]], ["no_such_model.json"])
+    s = f_slave(fmu, log=log)
+    param = fmu.case.resource_parameter
+    s.setString([fmu.vr[param]], ["no_such_file.txt"])
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
-    assert s.getString([vr["model_file"], vr["kinematics_file"]]) == [
-        b"no_such_model.json",
-        b"kinematics.toml",
-    ]
+    names = list(fmu.case.resource_defaults)
+    expected = [b"no_such_file.txt" if n == param else fmu.case.resource_defaults[n] for n in names]
+    assert s.getString([fmu.vr[n] for n in names]) == expected
     with pytest.raises(FMICallException):
         s.exitInitializationMode()
-    assert any("no_such_model.json" in m[2] for m in log.errors()), log.messages
+    assert any("no_such_file.txt" in m[2] for m in log.errors()), log.messages
     s.reset()  # recovers from the error state
     start(s)
     s.freeInstance()
 
 
-def test_multi_tick_step_equals_single_ticks_with_held_input(md, unzipped, vr, trajectory):
-    a = slave(md, unzipped, "m1")
-    b = slave(md, unzipped, "m2")
+def test_multi_tick_step_equals_single_ticks_with_held_input(fmu):
+    a = f_slave(fmu, "m1")
+    b = f_slave(fmu, "m2")
     start(a)
     start(b)
-    set_target(a, vr, trajectory[0])
-    set_target(b, vr, trajectory[0])
+    set_inputs(a, fmu, 0)
+    set_inputs(b, fmu, 0)
     a.doStep(0.0, 0.010)  # ten ticks in one call
     for k in range(10):
         b.doStep(k * 0.001, 0.001)
-    assert np.array_equal(outputs(a, vr), outputs(b, vr))
+    assert np.array_equal(read(a, fmu), read(b, fmu))
     a.freeInstance()
     b.freeInstance()
+
+
+# ------------------------------------------------------------------------- the plant alone --
+
+@pytest.fixture(scope="session")
+def plant(tmp_path_factory):
+    assert PLANT_FMU.exists(), f"{PLANT_FMU} is missing: run `cargo xtask fmu` first"
+    md = read_model_description(str(PLANT_FMU))
+    d = tmp_path_factory.mktemp("plant")
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    return md, vr, extract(str(PLANT_FMU), unzipdir=str(d))
+
+
+def test_plant_model_description_declares_what_the_issue_asks(plant, md):
+    pmd, _, _ = plant
+    assert pmd.coSimulation.modelIdentifier == "freexo_plant"
+    assert pmd.guid != md.guid
+    assert float(pmd.defaultExperiment.stepSize) == 0.001
+    cs = pmd.coSimulation
+    assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate
+    assert not cs.canBeInstantiatedOnlyOncePerProcess
+    by_name = {v.name: v for v in pmd.modelVariables}
+    assert set(PLANT_INPUTS + PLANT_OUTPUTS) <= set(by_name)
+    assert all(by_name[n].causality == "input" and by_name[n].unit == "rad" for n in PLANT_INPUTS)
+    for prefix, unit in (("measured_theta_", "rad"), ("velocity_", "rad/s"), ("torque_", "N.m")):
+        for i in range(1, 8):
+            v = by_name[f"{prefix}{i}"]
+            assert v.causality == "output" and v.initial == "calculated" and v.unit == unit, v
+    params = {v.name for v in pmd.modelVariables if v.causality == "parameter"}
+    assert {
+        "height_m", "mass_kg", "bandwidth_hz", "damping_ratio", "torque_limit_n_m",
+        "velocity_limit_scale", "end_stop_stiffness_n_m_per_rad", "substep_s", "noise_std_rad",
+        "quantisation_rad", "seed", "ideal", "kinematics_file",
+    } | {f"theta0_{i}" for i in range(1, 8)} <= params
+    # The controller's measured-θ inputs and the plant's outputs share names and units, and the
+    # controller's θ outputs match the plant's commands: the loop connects name by name.
+    ctl = {v.name: v for v in md.modelVariables}
+    for i in range(1, 8):
+        assert ctl[f"measured_theta_{i}"].causality == "input"
+        assert ctl[f"theta_{i}"].unit == by_name[f"theta_cmd_{i}"].unit == "rad"
+    assert all(v.description for v in pmd.modelVariables)
+
+
+# No measurement noise and no quantisation: measured θ is the plant's θ.
+EXACT = {"noise_std_rad": 0.0, "quantisation_rad": 0.0}
+
+
+def plant_start(vr, md, unzipped, name="p", start_values=None, log=None):
+    s = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier="freexo_plant",
+                  instanceName=name)
+    s.instantiate(callbacks=log.callbacks if log else None)
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    for n, x in (start_values or {}).items():
+        if isinstance(x, bool):
+            s.setBoolean([vr[n]], [x])
+        elif isinstance(x, int):
+            s.setInteger([vr[n]], [x])
+        else:
+            s.setReal([vr[n]], [x])
+    s.exitInitializationMode()
+    return s
+
+
+def measured(s, vr):
+    return np.array(s.getReal([vr[n] for n in PLANT_MEASURED]))
+
+
+def test_plant_simulate_10s_on_the_adl_commands_is_finite_and_follows(plant):
+    """fmpy's simulate_fmu on the plant alone: 10 s at 1 ms fed the ADL joint motion as θ_cmd."""
+    pmd, _, _ = plant
+    cmd = np.genfromtxt(PLANT_CSV, delimiter=",", names=True)
+    res = simulate_fmu(str(PLANT_FMU), stop_time=10.0, step_size=0.001, output_interval=0.001,
+                       input=cmd, output=PLANT_OUTPUTS)
+    assert len(res) >= 10000
+    for n in PLANT_OUTPUTS:
+        assert np.all(np.isfinite(res[n].astype(float))), n
+    assert set(np.unique(res["status"][1:])) == {1}
+    # After the first second (the jump from the home pose to the motion's start), measured θ
+    # follows the command: the output at t is the plant after the step from t - 1 ms, so it is
+    # compared with the command of t - 1 ms.
+    # The bound: a second-order servo of natural frequency ω = 2π·bandwidth_hz / β(ζ) (its −3 dB
+    # bandwidth is bandwidth_hz; core/src/plant/mod.rs) and damping ratio ζ follows a ramp of
+    # speed v with the lag error 2ζ·v/ω; v is the command's speed after 1 s (99.9th percentile).
+    start = {v.name: float(v.start) for v in pmd.modelVariables
+             if v.name in ("bandwidth_hz", "damping_ratio")}
+    z = start["damping_ratio"]
+    beta = np.sqrt(1 - 2 * z**2 + np.sqrt(4 * z**4 - 4 * z**2 + 2))  # −3 dB bandwidth / ωn
+    omega = 2 * np.pi * start["bandwidth_hz"] / beta
+    late = res["time"] >= 1.0
+    cmd_late = cmd["time"] >= 1.0 - 0.001
+    worst, bound = 0.0, 0.0
+    for i, n in enumerate(PLANT_MEASURED):
+        c = np.interp(res["time"][late] - 0.001, cmd["time"], cmd[PLANT_INPUTS[i]])
+        worst = max(worst, float(np.max(np.abs(res[n][late] - c))))
+        d = np.abs(np.diff(cmd[PLANT_INPUTS[i]][cmd_late]))
+        speed = float(np.percentile(d, 99.9)) / 0.001
+        # plus the largest one-sample jump of the command (θ2 of the synthetic rhythm has one
+        # of 8.6 mrad at 6.66 s), which no servo follows within a step
+        bound = max(bound, 2 * z * speed / omega + float(d.max()))
+    print(f"plant alone on the ADL commands: max |measured θ − θ_cmd(t − 1 ms)| = {worst:.3e} rad"
+          f" after 1 s; ramp lag 2ζv/ω + largest jump = {bound:.3e} rad")
+    # 1.5 times that: the motion's acceleration and the coupling of the joints add to it.
+    assert worst < 1.5 * bound, (worst, bound)
+
+
+def test_plant_step_command_is_followed_and_settles(plant):
+    """A 0.2 rad step of the elbow command from rest: measured θ rises, settles at the command
+    and the other joints stay where they were."""
+    pmd, vr, unzipped = plant
+    s = plant_start(vr, pmd, unzipped)
+    home = measured(s, vr)
+    cmd = home.copy()
+    cmd[5] += 0.2
+    s.setReal([vr[n] for n in PLANT_INPUTS], list(cmd))
+    trace = []
+    for k in range(2000):
+        s.doStep(k * 0.001, 0.001)
+        trace.append(measured(s, vr))
+    trace = np.array(trace)
+    elbow = trace[:, 5] - home[5]
+    t90 = int(np.argmax(elbow >= 0.9 * 0.2)) + 1
+    print(f"elbow 0.2 rad step: 90 % after {t90} ms, final error {abs(elbow[-1] - 0.2):.2e} rad, "
+          f"overshoot {max(0.0, elbow.max() - 0.2):.2e} rad")
+    assert elbow[0] < 0.1, "the plant jumped to the command in one step"
+    assert 0 < t90 < 1000, t90
+    assert abs(elbow[-1] - 0.2) < 5e-3, elbow[-1]
+    others = np.delete(np.arange(7), 5)
+    assert np.max(np.abs(trace[-1, others] - home[others])) < 5e-3
+    s.freeInstance()
+
+
+def test_plant_ideal_mode_is_at_the_command_after_each_step(plant):
+    pmd, vr, unzipped = plant
+    s = plant_start(vr, pmd, unzipped, start_values=EXACT | {"ideal": True})
+    rows = np.genfromtxt(PLANT_CSV, delimiter=",", names=True)
+    for k in range(50):
+        cmd = [float(rows[n][k]) for n in PLANT_INPUTS]
+        s.setReal([vr[n] for n in PLANT_INPUTS], cmd)
+        s.doStep(k * 0.001, 0.001)
+        assert np.array_equal(measured(s, vr), np.array(cmd)), k
+    s.freeInstance()
+
+
+def test_plant_noise_is_seeded(plant):
+    pmd, vr, unzipped = plant
+
+    def trace(seed):
+        s = plant_start(vr, pmd, unzipped, start_values={"noise_std_rad": 1e-3, "seed": seed})
+        out = []
+        for k in range(100):
+            s.doStep(k * 0.001, 0.001)
+            out.append(measured(s, vr))
+        s.freeInstance()
+        return np.array(out)
+
+    a, b, c = trace(1), trace(1), trace(2)
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, c)
+    assert np.all(np.isfinite(a))
+
+
+def test_plant_initial_outputs_are_theta0_before_any_step(plant):
+    pmd, vr, unzipped = plant
+    s = plant_start(vr, pmd, unzipped, start_values=EXACT | {"theta0_6": 1.0})
+    m = measured(s, vr)
+    assert abs(m[5] - 1.0) < 1e-12, m
+    s.freeInstance()
+
+
+def test_plant_non_finite_command_holds_the_last_one_with_warning(plant):
+    pmd, vr, unzipped = plant
+    log = Log()
+    s = plant_start(vr, pmd, unzipped, log=log)
+    s.doStep(0.0, 0.001)
+    s.setReal([vr["theta_cmd_6"]], [float("nan")])
+    st = s.fmi2DoStep(s.component, 0.001, 0.001, 0)
+    assert st == WARNING
+    assert s.getInteger([vr["status"]]) == [3]
+    assert np.all(np.isfinite(measured(s, vr)))
+    s.freeInstance()
+
+
+def test_plant_bad_parameter_fails_initialisation_naming_it(plant):
+    pmd, vr, unzipped = plant
+    log = Log()
+    s = FMU2Slave(guid=pmd.guid, unzipDirectory=unzipped, modelIdentifier="freexo_plant",
+                  instanceName="bad")
+    s.instantiate(callbacks=log.callbacks)
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.setReal([vr["substep_s"]], [-1.0])
+    with pytest.raises(FMICallException):
+        s.exitInitializationMode()
+    assert any("substep_s" in m[2] for m in log.errors()), log.messages
+    s.freeInstance()

@@ -1,6 +1,7 @@
-"""The packed FMU carries its licences (FMI 2.0 §2.3) and its documentation links them.
+"""The packed FMUs carry their licences (FMI 2.0 §2.3) and their documentation links them.
 
-Reads the archive `cargo xtask fmu` wrote (target/fmu/freexo.fmu, override FREEXO_FMU): the
+Reads each archive `cargo xtask fmu` wrote (target/fmu/freexo.fmu, override FREEXO_FMU, and
+target/fmu/freexo_plant.fmu, FREEXO_PLANT_FMU; they carry the same shared library): the
 licence files must be in `documentation/licenses/`, byte-identical to the repository's, the entry
 point `license.html` must exist, and every relative link of `documentation/index.html` and
 `documentation/licenses/license.html` must resolve to a file in the archive.
@@ -12,7 +13,7 @@ import zipfile
 
 import pytest
 
-from conftest import FMU, ROOT
+from conftest import FMU, PLANT_FMU, ROOT
 
 LICENSES = {
     "documentation/licenses/LICENSE-MIT.txt": ROOT / "LICENSE-MIT",
@@ -23,10 +24,11 @@ LICENSES = {
 }
 
 
-@pytest.fixture(scope="module")
-def archive():
-    assert FMU.exists(), f"{FMU} is missing: run `cargo xtask fmu` first (scripts/test.sh does)"
-    with zipfile.ZipFile(FMU) as z:
+@pytest.fixture(scope="module", params=[FMU, PLANT_FMU], ids=lambda p: p.stem)
+def archive(request):
+    path = request.param
+    assert path.exists(), f"{path} is missing: run `cargo xtask fmu` first (scripts/test.sh does)"
+    with zipfile.ZipFile(path) as z:
         yield z
 
 
@@ -39,7 +41,7 @@ def test_licence_files_are_packed_byte_identical(archive):
     names = set(archive.namelist())
     assert "documentation/licenses/license.html" in names
     for entry, source in LICENSES.items():
-        assert entry in names, f"{entry} missing from {FMU}"
+        assert entry in names, f"{entry} missing from {archive.filename}"
         assert archive.read(entry) == source.read_bytes(), f"{entry} differs from {source}"
 
 
@@ -56,7 +58,7 @@ def test_every_relative_link_resolves_inside_the_archive(archive, page):
     assert links, f"{page} has no links"
     for link in links:
         target = posixpath.normpath(posixpath.join(posixpath.dirname(page), link))
-        assert target in names, f"{page} links {link} -> {target}, which is not in the FMU"
+        assert target in names, f"{page} links {link} -> {target}, not in {archive.filename}"
 
 
 def test_index_links_the_licence_entry_point(archive):

@@ -1,8 +1,10 @@
-"""The win64 binary of the packed FMU, checked on Linux: its import and export tables, and a C
+"""The win64 binary of the packed FMUs, checked on Linux: its import and export tables, and a C
 importer (tests/c_importer/fmu_check.c) that loads it under Wine and runs the replay, misuse
 and state checks of test_fmu.py. The same importer source built for Linux loads the linux64
 binary of the same FMU, and the two platforms' θ are compared on the same inputs; the Linux
-importer's θ are in turn checked against fmpy stepping the linux64 binary.
+importer's θ are in turn checked against fmpy stepping the linux64 binary. Both FMUs are
+checked (`[freexo]`, the controller, and `[freexo_plant]`, the plant: the same shared library
+under the two model identifiers, asserted byte-identical below).
 
 Needs `x86_64-w64-mingw32-gcc` (+ objdump) and `wine` (scripts/setup.sh installs them) and an
 FMU with binaries/win64 (`cargo xtask fmu`). Without them the tests skip and say why, except
@@ -28,7 +30,7 @@ import pytest
 from fmpy import read_model_description, supported_platforms
 from fmpy.fmi2 import FMU2Slave
 
-from conftest import FMU, INPUTS, ROOT, THETAS
+from conftest import FMU, INPUTS, PLANT_FMU, PLANT_INPUTS, PLANT_MEASURED, ROOT, THETAS
 
 CI = os.environ.get("CI") in ("true", "1")
 SRC = ROOT / "tests" / "c_importer"
@@ -38,6 +40,11 @@ MINGW_GCC = "x86_64-w64-mingw32-gcc"
 MINGW_OBJDUMP = "x86_64-w64-mingw32-objdump"
 WIN64_DLL = "binaries/win64/freexo.dll"
 LINUX64_SO = "binaries/linux64/freexo.so"
+# model identifier -> (FMU, input CSV, inputs, the 7 outputs the importer writes per step).
+MODELS = {
+    "freexo": (FMU, TRAJECTORY, INPUTS, THETAS),
+    "freexo_plant": (PLANT_FMU, FMU.parent / "adl_theta.csv", PLANT_INPUTS, PLANT_MEASURED),
+}
 # θ of the two platforms on the same inputs: the C libraries' sin/cos may differ in the last
 # bit, so the bound is not 0.
 THETA_TOL_RAD = 1e-9
@@ -51,6 +58,7 @@ CHECKS = [
     "unknown_value_reference_and_setting_an_output_are_errors",
     "nan_and_non_unit_quaternion_hold_last_output_with_warning",
     "disabled_holds_outputs",
+    "non_finite_command_holds_the_last_one_with_warning",
     "wrong_guid_and_null_resource_location_fail_instantiation",
     "resource_uri_forms",
     "logger_is_called_with_percent_s_and_own_name",
@@ -63,6 +71,17 @@ CHECKS = [
     "missing_resource_file_fails_initialisation_naming_it",
     "multi_tick_step_equals_single_ticks_with_held_input",
 ]
+# The checks of one model only (the importer prints SKIP for them on the other).
+ONLY = {
+    "freexo": {
+        "nan_and_non_unit_quaternion_hold_last_output_with_warning", "disabled_holds_outputs",
+    },
+    "freexo_plant": {"non_finite_command_holds_the_last_one_with_warning"},
+}
+CHECKS_OF = {
+    model: [c for c in CHECKS if not any(c in only for m, only in ONLY.items() if m != model)]
+    for model in MODELS
+}
 # Windows' own DLLs (and the API sets that map onto them); anything else, in particular the
 # mingw runtime (libgcc_s_seh-1.dll, libwinpthread-1.dll, libstdc++-6.dll), fails the test.
 SYSTEM_DLLS = {
@@ -93,14 +112,16 @@ def need(ok, why):
         pytest.skip(why)
 
 
-def entries():
-    assert FMU.exists(), f"{FMU} is missing: run `cargo xtask fmu` first (scripts/test.sh does)"
-    with zipfile.ZipFile(FMU) as z:
+def entries(path=FMU):
+    assert path.exists(), f"{path} is missing: run `cargo xtask fmu` first (scripts/test.sh does)"
+    with zipfile.ZipFile(path) as z:
         return z.namelist()
 
 
-def need_win64():
-    need(WIN64_DLL in entries(), f"{FMU} has no {WIN64_DLL}: `cargo xtask fmu` said why")
+def need_win64(model="freexo"):
+    path = MODELS[model][0]
+    dll = f"binaries/win64/{model}.dll"
+    need(dll in entries(path), f"{path} has no {dll}: `cargo xtask fmu` said why")
 
 
 def tool(name):
@@ -117,31 +138,47 @@ def sh(args, timeout=600, **kw):
 
 # ------------------------------------------------------------------------- the archive --
 
-def test_fmu_carries_linux64_and_win64():
-    names = entries()
-    assert LINUX64_SO in names, names
-    need_win64()
-    platforms = supported_platforms(str(FMU))
+@pytest.mark.parametrize("model", MODELS)
+def test_fmu_carries_linux64_and_win64(model):
+    path = MODELS[model][0]
+    names = entries(path)
+    assert f"binaries/linux64/{model}.so" in names, names
+    need_win64(model)
+    platforms = supported_platforms(str(path))
     print(f"platforms: {platforms}")
     assert {"linux64", "win64"} <= set(platforms), platforms
 
 
-def test_fmpy_cli_validates_and_lists_both_platforms():
-    need_win64()
+def test_both_fmus_carry_the_same_shared_library():
+    """One cdylib serves both models: the plant FMU's binaries are the controller's, renamed."""
+    need_win64("freexo")
+    need_win64("freexo_plant")
+    with zipfile.ZipFile(FMU) as a, zipfile.ZipFile(PLANT_FMU) as b:
+        for folder, ext in (("linux64", "so"), ("win64", "dll")):
+            x = a.read(f"binaries/{folder}/freexo.{ext}")
+            y = b.read(f"binaries/{folder}/freexo_plant.{ext}")
+            assert x == y, f"{folder}: the two FMUs carry different binaries"
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_fmpy_cli_validates_and_lists_both_platforms(model):
+    path = MODELS[model][0]
+    need_win64(model)
     fmpy = Path(sys.executable).with_name("fmpy")
     assert fmpy.exists(), f"{fmpy} missing (tests/requirements.txt installs fmpy)"
-    assert "No problems found" in sh([fmpy, "validate", FMU])
-    info = sh([fmpy, "info", FMU])
+    assert "No problems found" in sh([fmpy, "validate", path])
+    info = sh([fmpy, "info", path])
     line = next((l for l in info.splitlines() if l.strip().startswith("Platforms")), "")
     print(line.strip())
     assert {"linux64", "win64"} <= {p.strip() for p in line.split(None, 1)[-1].split(",")}, info
 
 
-def test_test_only_shim_is_not_in_the_fmu():
-    names = entries()
+@pytest.mark.parametrize("model", MODELS)
+def test_test_only_shim_is_not_in_the_fmu(model):
+    names = entries(MODELS[model][0])
     assert not [n for n in names if "bcryptprimitives" in n.lower()], names
     binaries = sorted(n for n in names if n.startswith("binaries/") and not n.endswith("/"))
-    assert set(binaries) <= {LINUX64_SO, WIN64_DLL}, binaries
+    assert set(binaries) <= {f"binaries/linux64/{model}.so", f"binaries/win64/{model}.dll"}, binaries
 
 
 @pytest.fixture(scope="session")
@@ -189,21 +226,27 @@ def test_win64_dll_exports_every_fmi2_function(pe_tables):
 
 # ------------------------------------------------------------- the importer, both sides --
 
-@pytest.fixture(scope="session")
-def unzipped(tmp_path_factory):
-    """The packed FMU extracted into a folder whose name has a space (percent-encoded URIs)."""
-    need_win64()
-    d = tmp_path_factory.mktemp("wine") / "fmu dir"
-    with zipfile.ZipFile(FMU) as z:
-        z.extractall(d)
-    return d
+_UNZIPPED = {}
 
 
-@pytest.fixture(scope="session")
-def config(unzipped):
-    """`guid` and `vr <name> <value reference>` lines for fmu_check.c."""
-    md = read_model_description(str(FMU))
-    lines = [f"guid {md.guid}"] + [f"vr {v.name} {v.valueReference}" for v in md.modelVariables]
+def unzipped_of(model, tmp_path_factory):
+    """The packed FMU of `model` extracted into a folder whose name has a space
+    (percent-encoded URIs), once per session."""
+    if model not in _UNZIPPED:
+        need_win64(model)
+        d = tmp_path_factory.mktemp(f"wine-{model}") / "fmu dir"
+        with zipfile.ZipFile(MODELS[model][0]) as z:
+            z.extractall(d)
+        _UNZIPPED[model] = d
+    return _UNZIPPED[model]
+
+
+def config_of(model, unzipped):
+    """`model`, `guid` and `vr <name> <value reference>` lines for fmu_check.c."""
+    md = read_model_description(str(MODELS[model][0]))
+    lines = [f"model {model}", f"guid {md.guid}"] + [
+        f"vr {v.name} {v.valueReference}" for v in md.modelVariables
+    ]
     path = unzipped.parent / "fmu_check.cfg"
     path.write_text("\n".join(lines) + "\n")
     return path
@@ -213,10 +256,11 @@ CFLAGS = ["-std=c11", "-O2", "-Wall", "-Wextra", "-Werror"]
 
 
 @pytest.fixture(scope="session")
-def importers(unzipped):
+def importers(tmp_path_factory):
     """The importer for Linux (cc) and for Windows (mingw, static C runtime), built from the one
     source, plus the ProcessPrng shim when the Wine prefix needs it (wine_env)."""
-    out = unzipped.parent / "bin"
+    need_win64()
+    out = tmp_path_factory.mktemp("importers") / "bin"
     out.mkdir()
     sh([tool("cc"), *CFLAGS, "-pthread", "-o", out / "fmu_check", SRC / "fmu_check.c", "-ldl",
         "-lm"])
@@ -259,6 +303,8 @@ def wine_env(importers):
 def parse(stdout):
     results = {}
     for line in stdout.splitlines():
+        if line.startswith("SKIP "):
+            continue
         if line.startswith("PASS "):
             results[line[5:].strip()] = None
         elif line.startswith("FAIL "):
@@ -267,10 +313,10 @@ def parse(stdout):
     return results
 
 
-def run_importer(cmd, unzipped_arg, config, theta, **kw):
+def run_importer(cmd, unzipped_arg, config, trajectory, theta, **kw):
     t = time.perf_counter()
     r = subprocess.run(
-        [*cmd, unzipped_arg, str(config), str(TRAJECTORY), str(theta)],
+        [*cmd, unzipped_arg, str(config), str(trajectory), str(theta)],
         capture_output=True, text=True, timeout=600, **kw,
     )
     seconds = time.perf_counter() - t
@@ -284,43 +330,54 @@ def windows_path(p):
 
 
 @pytest.fixture(scope="session")
-def runs(unzipped, config, importers, wine_env):
-    """{platform: (results by check, completed process, seconds, θ table)}."""
-    assert TRAJECTORY.exists(), f"{TRAJECTORY} is missing: `cargo xtask fmu` writes it"
+def runs(importers, wine_env, tmp_path_factory):
+    """{model: {platform: (results by check, completed process, seconds, θ table)}}."""
     wine, env, _ = wine_env
     out = {}
-    for platform, cmd, arg, kw in [
-        ("linux64", [str(importers / "fmu_check")], str(unzipped), {}),
-        ("win64", [wine, str(importers / "fmu_check.exe")], windows_path(unzipped), {"env": env}),
-    ]:
-        theta = unzipped.parent / f"theta_{platform}.csv"
-        results, proc, seconds = run_importer(cmd, arg, config, theta, **kw)
-        table = np.genfromtxt(theta, delimiter=",", names=True) if theta.exists() else None
-        out[platform] = (results, proc, seconds, table)
-        print(f"{platform}: {len(results)} checks in {seconds:.2f} s")
+    for model, (_, trajectory, _, _) in MODELS.items():
+        assert trajectory.exists(), f"{trajectory} is missing: `cargo xtask fmu` writes it"
+        unzipped = unzipped_of(model, tmp_path_factory)
+        config = config_of(model, unzipped)
+        out[model] = {}
+        for platform, cmd, arg, kw in [
+            ("linux64", [str(importers / "fmu_check")], str(unzipped), {}),
+            ("win64", [wine, str(importers / "fmu_check.exe")], windows_path(unzipped),
+             {"env": env}),
+        ]:
+            theta = unzipped.parent / f"theta_{platform}.csv"
+            results, proc, seconds = run_importer(cmd, arg, config, trajectory, theta, **kw)
+            table = np.genfromtxt(theta, delimiter=",", names=True) if theta.exists() else None
+            out[model][platform] = (results, proc, seconds, table)
+            print(f"{model} {platform}: {len(results)} checks in {seconds:.2f} s")
     return out
 
 
 @pytest.mark.parametrize("platform", ["linux64", "win64"])
-def test_importer_runs_every_check(runs, platform):
-    results, proc, _, _ = runs[platform]
-    assert list(results) == CHECKS, f"{platform}:\n{proc.stdout}\n{proc.stderr}"
+@pytest.mark.parametrize("model", MODELS)
+def test_importer_runs_every_check(runs, model, platform):
+    results, proc, _, _ = runs[model][platform]
+    assert list(results) == CHECKS_OF[model], f"{model} {platform}:\n{proc.stdout}\n{proc.stderr}"
     assert proc.returncode == sum(w is not None for w in results.values()), proc.stdout
 
 
 @pytest.mark.parametrize("check", CHECKS)
 @pytest.mark.parametrize("platform", ["linux64", "win64"])
-def test_importer_check_passes(runs, platform, check):
-    results, proc, _, _ = runs[platform]
-    assert check in results, f"{platform}: {check} did not run:\n{proc.stdout}\n{proc.stderr}"
-    assert results[check] is None, f"{platform}: {check}: {results[check]}"
+@pytest.mark.parametrize("model", MODELS)
+def test_importer_check_passes(runs, model, platform, check):
+    if check not in CHECKS_OF[model]:
+        pytest.skip(f"{check} is a check of the other model")
+    results, proc, _, _ = runs[model][platform]
+    assert check in results, f"{model} {platform}: {check} did not run:\n{proc.stdout}\n{proc.stderr}"
+    assert results[check] is None, f"{model} {platform}: {check}: {results[check]}"
 
 
-def test_without_the_shim_wine_cannot_load_the_dll(runs, unzipped, config, importers, wine_env):
+def test_without_the_shim_wine_cannot_load_the_dll(runs, importers, wine_env, tmp_path_factory):
     """Why the shim exists: in a prefix without bcryptprimitives.dll the DLL does not load."""
     wine, env, shim = wine_env
     if not shim:
         pytest.skip("this Wine prefix has bcryptprimitives.dll: no shim was needed")
+    unzipped = unzipped_of("freexo", tmp_path_factory)
+    config = unzipped.parent / "fmu_check.cfg"
     bare = importers.parent / "bin-no-shim"
     bare.mkdir(exist_ok=True)
     shutil.copy2(importers / "fmu_check.exe", bare / "fmu_check.exe")
@@ -333,43 +390,46 @@ def test_without_the_shim_wine_cannot_load_the_dll(runs, unzipped, config, impor
     assert "SETUP LoadLibrary" in r.stdout and r.returncode == 2, f"{r.stdout}\n{r.stderr}"
 
 
-def test_linux_importer_theta_equal_fmpy_on_linux64(runs, unzipped):
+@pytest.mark.parametrize("model", MODELS)
+def test_linux_importer_theta_equal_fmpy_on_linux64(runs, model, tmp_path_factory):
     """The reference side of the platform comparison: the C importer drives the linux64 binary
     exactly as fmpy does (same inputs, same steps, same θ)."""
-    table = runs["linux64"][3]
+    path, trajectory, inputs, thetas = MODELS[model]
+    table = runs[model]["linux64"][3]
     assert table is not None and len(table) == 2000
-    md = read_model_description(str(FMU))
+    md = read_model_description(str(path))
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    traj = np.genfromtxt(TRAJECTORY, delimiter=",", names=True)
-    s = FMU2Slave(guid=md.guid, unzipDirectory=str(unzipped), modelIdentifier="freexo",
-                  instanceName="fmpy")
+    traj = np.genfromtxt(trajectory, delimiter=",", names=True)
+    s = FMU2Slave(guid=md.guid, unzipDirectory=str(unzipped_of(model, tmp_path_factory)),
+                  modelIdentifier=model, instanceName="fmpy")
     s.instantiate()
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
     s.exitInitializationMode()
     theta = np.empty((2000, 7))
     for k in range(2000):
-        s.setReal([vr[n] for n in INPUTS], [float(traj[n][k]) for n in INPUTS])
+        s.setReal([vr[n] for n in inputs], [float(traj[n][k]) for n in inputs])
         s.doStep(k * 0.001, 0.001)
-        theta[k] = s.getReal([vr[n] for n in THETAS])
+        theta[k] = s.getReal([vr[n] for n in thetas])
     s.terminate()
     s.freeInstance()
     c = np.column_stack([table[n] for n in THETAS])
-    print(f"max |θ_C importer − θ_fmpy| on linux64 = {float(np.abs(c - theta).max()):.3e} rad")
+    print(f"{model}: max |θ_C importer − θ_fmpy| on linux64 = {float(np.abs(c - theta).max()):.3e} rad")
     assert np.array_equal(c, theta)
 
 
-def test_theta_win64_equals_linux64_on_the_same_inputs(runs):
-    tables = {p: runs[p][3] for p in ("linux64", "win64")}
+@pytest.mark.parametrize("model", MODELS)
+def test_theta_win64_equals_linux64_on_the_same_inputs(runs, model):
+    tables = {p: runs[model][p][3] for p in ("linux64", "win64")}
     for p, t in tables.items():
-        assert t is not None and len(t) == 2000, f"{p}: no θ table of 2000 steps"
+        assert t is not None and len(t) == 2000, f"{model} {p}: no θ table of 2000 steps"
     a = np.column_stack([tables["linux64"][n] for n in THETAS])
     b = np.column_stack([tables["win64"][n] for n in THETAS])
     assert np.all(np.isfinite(a)) and np.all(np.isfinite(b))
     diff = np.abs(a - b)
     worst = float(diff.max())
     print(
-        f"max |θ_win64 − θ_linux64| = {worst:.3e} rad over {a.shape[0]} steps × 7 joints "
+        f"{model}: max |θ_win64 − θ_linux64| = {worst:.3e} rad over {a.shape[0]} steps × 7 joints "
         f"({int(np.count_nonzero(diff))} values differ at all); statuses equal: "
         f"{bool(np.array_equal(tables['linux64']['status'], tables['win64']['status']))}"
     )
