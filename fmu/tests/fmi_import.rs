@@ -141,3 +141,78 @@ fn step_at(inst: &mut InstanceCS, rows: &[[f64; 7]], k: usize) -> [f64; 7] {
     inst.get_real(&thetas, &mut th).expect("get theta");
     th
 }
+
+/// The plant FMU alone through the `fmi` crate: two interleaved instances stepped on the ADL
+/// joint motion as commands give the same measured θ as one alone, and as the in-process
+/// `freexo_core::plant::Plant` on the same commands (one code path, ≤ 1e-12 rad).
+#[test]
+fn fmi_crate_imports_and_steps_the_plant_fmu() {
+    use freexo_core::plant::{Plant, PlantConfig};
+    use freexo_fmu::models::plant::{self as plant_fmu, vr as pvr};
+
+    let (_dir, path) = pack(&plant_fmu::SPEC);
+    let import: Fmi2Import = fmi::import::from_path(&path).expect("fmi import");
+    let rows = engine::adl_theta_rows(0.3);
+    let cmd: Vec<u32> = (0..7).map(|j| pvr::THETA_CMD_1 + j).collect();
+    let measured: Vec<u32> = (0..7).map(|j| pvr::MEASURED_THETA_1 + j).collect();
+    let step = |inst: &mut InstanceCS, k: usize, row: &[f64; 7]| -> [f64; 7] {
+        inst.set_real(&cmd, row).expect("set commands");
+        inst.do_step(k as f64 * 0.001, 0.001, true)
+            .expect("do_step");
+        let mut m = [0.0; 7];
+        inst.get_real(&measured, &mut m).expect("get measured");
+        m
+    };
+    let mut insts: Vec<InstanceCS> = ["p", "q", "alone"]
+        .iter()
+        .map(|n| {
+            let mut i = import.instantiate_cs(n, false, true).expect("instantiate");
+            i.setup_experiment(None, 0.0, None).expect("setup");
+            i.enter_initialization_mode().expect("enter init");
+            i.exit_initialization_mode().expect("exit init");
+            i
+        })
+        .collect();
+    let mut alone_inst = insts.pop().expect("alone");
+    let (mut p, mut q) = (insts.remove(0), insts.remove(0));
+    let mut out_p = Vec::new();
+    for (k, row) in rows.iter().enumerate() {
+        out_p.push(step(&mut p, k, row));
+        let mut other = *row;
+        other[5] -= 0.3;
+        step(&mut q, k, &other);
+    }
+    let alone: Vec<[f64; 7]> = rows
+        .iter()
+        .enumerate()
+        .map(|(k, row)| step(&mut alone_inst, k, row))
+        .collect();
+    assert_eq!(out_p, alone, "instance p was disturbed by instance q");
+    assert!(alone.iter().flatten().all(|x| x.is_finite()));
+
+    let model = freexo_core::KinematicModel::free_default();
+    let mut direct = Plant::new(model, PlantConfig::default()).expect("plant");
+    direct.reset(&freexo_core::Joints::from_column_slice(
+        &engine::defaults().home_theta_rad,
+    ));
+    let mut worst = 0.0f64;
+    for (row, f) in rows.iter().zip(&alone) {
+        direct
+            .step(&freexo_core::Joints::from_column_slice(row), 0.001)
+            .expect("plant step");
+        let m = direct.output().measured_theta_rad;
+        for j in 0..7 {
+            worst = worst.max((m[j] - f[j]).abs());
+        }
+    }
+    assert!(
+        worst <= 1e-12,
+        "FMU and in-process plant differ by {worst} rad"
+    );
+    // Misuse through the importer: a step of 1.5 ms is refused.
+    assert!(
+        alone_inst
+            .do_step(rows.len() as f64 * 0.001, 0.0015, true)
+            .is_err()
+    );
+}
