@@ -21,8 +21,11 @@ fn boxed<M: Model>(resource_dir: Result<PathBuf, String>) -> Box<dyn Fmu> {
     Box::new(Instance::<M>::new(resource_dir))
 }
 
+/// Makes a just-instantiated instance from the parsed resource location.
+type Constructor = fn(Result<PathBuf, String>) -> Box<dyn Fmu>;
+
 /// `(GUID, constructor)` of every model.
-static CONSTRUCTORS: &[(&str, fn(Result<PathBuf, String>) -> Box<dyn Fmu>)] = &[
+static CONSTRUCTORS: &[(&str, Constructor)] = &[
     (controller::GUID, boxed::<controller::ControllerFmu>),
     (plant::GUID, boxed::<plant::PlantFmu>),
 ];
