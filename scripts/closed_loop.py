@@ -1,13 +1,14 @@
-"""Build the closed loop of issue 15 from the two FMUs as an SSP file.
+"""Build the closed loop of issue 15 from the two FMUs: an SSP file and an fmpy container FMU.
 
-DRAFT (part C of issue 15, not finished): the SSD it writes passes fmpy's SSP schema check
-(read_ssd with validation) and fmpy reads back its 14 loop connections and parameter set; it has
-not been simulated yet, because the plant FMU (target/fmu/freexo_plant.fmu) was not packed when
-this was written, and the container FMU builder (fmpy.container_fmu) is not written. See
-docs/closed-loop.md.
+DRAFT (part C of issue 15, not finished): tests/python/test_closed_loop.py checks both files on
+stand-in FMUs (fmpy's SSP schema, the wiring, the typed parameters; the container's components,
+connections, parameters and value references). Neither has been simulated yet: the plant FMU
+(target/fmu/freexo_plant.fmu) was not packed when this was written. See docs/closed-loop.md.
 
     python scripts/closed_loop.py ssp target/fmu/freexo.fmu target/fmu/freexo_plant.fmu \
         -o target/fmu/freexo_closed_loop.ssp [--set plant.bandwidth_hz=10 ...]
+    python scripts/closed_loop.py container target/fmu/freexo_closed_loop.ssp \
+        -o target/fmu/freexo_closed_loop.fmu
 
 The loop: system inputs target_px..target_qz → controller (freexo, use_measured_theta = true)
 → theta_1..7 → plant (freexo_plant) theta_cmd_1..7 → measured_theta_1..7 → controller
@@ -152,6 +153,94 @@ def parse_set(items):
     return values
 
 
+def write_container(ssp, out, step_s=1e-3):
+    """The container FMU (fmpy.container_fmu) of an SSP written by write_ssp: the same two FMUs,
+    the 14 loop connections, the system inputs and outputs as the container's, and the SSP's
+    parameter set as the container's parameters (start values = the SSP's values).
+
+    Two adjustments for fmpy 0.3.32's container binary (docs/closed-loop.md): its value
+    references are 1-based (0 is time), and its connections name the FMI 3 type (Float64)."""
+    import json
+    import tempfile
+    import uuid
+
+    from fmpy import read_model_description
+    from fmpy.container_fmu.cli import create_container_fmu
+    from fmpy.container_fmu.config import Component, Configuration, Connection
+    from fmpy.model_description import (CoSimulation, DefaultExperiment, ModelDescription,
+                                        ModelVariable, Unknown)
+
+    out = Path(out).resolve()
+    cl_params = parameter_set(ssp).parameters
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        with zipfile.ZipFile(ssp) as z:
+            z.extractall(tmp / "ssp")
+        comps, md_vars = {}, {}
+        for name, source in SOURCES.items():
+            path = tmp / f"{Path(source).stem}.fmu"
+            path.write_bytes((tmp / "ssp" / source).read_bytes())
+            md = read_model_description(str(path))
+            comps[name] = Component(name=name, filename=path, modelDescription=md)
+            md_vars[name] = {v.name: v for v in md.modelVariables}
+        mappings = {}
+        for n in TARGETS:
+            start = md_vars["controller"][n].start
+            v = ModelVariable(name=n, type="Real", causality="input", variability="continuous",
+                              start=start)
+            mappings[v] = [(comps["controller"], md_vars["controller"][n])]
+        for n, c, var in OUTPUTS:
+            v = ModelVariable(name=n, type="Real", causality="output", variability="continuous",
+                              initial="calculated")
+            mappings[v] = [(comps[c], md_vars[c][var])]
+        for p in cl_params:
+            c, _, var = p.name.partition(".")
+            target = md_vars[c][var]
+            v = ModelVariable(name=p.name, type=target.type, causality="parameter",
+                              variability="fixed", start=p.value)
+            mappings[v] = [(comps[c], target)]
+        connections = [Connection(startElement=comps[a], startConnectors=[md_vars[a][av]],
+                                  endElement=comps[b], endConnectors=[md_vars[b][bv]])
+                       for (a, av), (b, bv) in LOOP]
+        guid = uuid.uuid5(uuid.NAMESPACE_URL, "freexo_closed_loop:" + ":".join(
+            comps[c].modelDescription.guid for c in SOURCES))
+        md = ModelDescription(
+            fmiVersion="2.0", modelName="freexo_closed_loop", instantiationToken=f"{{{guid}}}",
+            generationTool="freexo scripts/closed_loop.py (fmpy.container_fmu)",
+            defaultExperiment=DefaultExperiment(stepSize=str(step_s)),
+            coSimulation=CoSimulation(fixedInternalStepSize=step_s,
+                                      canHandleVariableCommunicationStepSize=True),
+            modelVariables=list(mappings))
+        for v in md.modelVariables:
+            if v.causality == "output":
+                md.outputs.append(Unknown(variable=v))
+                md.initialUnknowns.append(Unknown(variable=v))
+        config = Configuration(parallelDoStep=False, modelDescription=md,
+                               components=list(comps.values()), connections=connections,
+                               variableMappings=mappings)
+        build = tmp / "build"
+        build.mkdir()
+        raw = tmp / "raw.fmu"
+        create_container_fmu(config, build, raw)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        fmi3_type = {"Real": "Float64", "Integer": "Int32"}
+        with zipfile.ZipFile(raw) as src, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as dst:
+            for item in src.infolist():
+                data = src.read(item.filename)
+                if item.filename == "resources/container.json":
+                    doc = json.loads(data)
+                    for c in doc["connections"]:
+                        c["variableType"] = fmi3_type.get(c["variableType"], c["variableType"])
+                    data = json.dumps(doc, indent=2).encode()
+                elif item.filename == "modelDescription.xml":
+                    root = ElementTree.fromstring(data)
+                    for k, v in enumerate(root.iter("ScalarVariable"), start=1):
+                        v.set("valueReference", str(k))
+                    data = ElementTree.tostring(root, encoding="utf-8", xml_declaration=True)
+                dst.writestr(item, data)
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -160,9 +249,14 @@ def main():
     s.add_argument("plant_fmu")
     s.add_argument("-o", "--output", required=True)
     s.add_argument("--set", action="append", default=[], help="component.variable=value")
+    c = sub.add_parser("container")
+    c.add_argument("ssp")
+    c.add_argument("-o", "--output", required=True)
     args = ap.parse_args()
     if args.cmd == "ssp":
         print(write_ssp(args.controller_fmu, args.plant_fmu, args.output, parse_set(args.set)))
+    else:
+        print(write_container(args.ssp, args.output))
 
 
 if __name__ == "__main__":
