@@ -193,6 +193,10 @@ pub struct Controller {
     solver: CtppgSolver,
     predictor: MlsSvrModel,
     filters: Option<[StreamingFilter; 2]>,
+    /// Scratch of the same layout as `filters`: a tick filters on it and swaps it in only when
+    /// the IK succeeds (so an error leaves the state unchanged; `clone_from` reuses its
+    /// buffers, so a tick does not allocate).
+    filters_next: Option<[StreamingFilter; 2]>,
     filters_primed: bool,
     theta: Joints,
     home: Joints,
@@ -244,6 +248,7 @@ impl Controller {
             model,
             solver,
             predictor,
+            filters_next: filters.clone(),
             filters,
             filters_primed: false,
             theta: home,
@@ -307,8 +312,8 @@ impl Controller {
             });
         }
         // Filter on a copy so that an IK error leaves the state unchanged.
-        let mut filters = self.filters.clone();
-        let girdle_target_rad = match filters.as_mut() {
+        self.filters_next.clone_from(&self.filters);
+        let girdle_target_rad = match self.filters_next.as_mut() {
             None => predicted_rad,
             Some(f) => {
                 if !self.filters_primed {
@@ -325,7 +330,7 @@ impl Controller {
             girdle_target_rad,
             &q_start,
         )?;
-        self.filters = filters;
+        std::mem::swap(&mut self.filters, &mut self.filters_next);
         self.filters_primed = true;
         self.theta = solution.q;
         self.ticks += 1;

@@ -252,13 +252,32 @@ pub struct StreamingFilterState {
 
 /// Causal IIR filter processing one sample at a time (direct form II transposed, as
 /// `scipy.signal.lfilter`). Allocates only at construction; [`step`](Self::step) never
-/// allocates. Serialisable as a whole (coefficients and state).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// allocates. Serialisable as a whole (coefficients and state). `clone_from` onto a filter of
+/// the same order reuses its buffers (no allocation).
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 pub struct StreamingFilter {
     b: Vec<f64>,
     a: Vec<f64>,
     zi: Vec<f64>,
     z: Vec<f64>,
+}
+
+impl Clone for StreamingFilter {
+    fn clone(&self) -> Self {
+        Self {
+            b: self.b.clone(),
+            a: self.a.clone(),
+            zi: self.zi.clone(),
+            z: self.z.clone(),
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        self.b.clone_from(&source.b);
+        self.a.clone_from(&source.a);
+        self.zi.clone_from(&source.zi);
+        self.z.clone_from(&source.z);
+    }
 }
 
 impl StreamingFilter {

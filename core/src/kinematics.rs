@@ -31,6 +31,38 @@ pub struct Data {
     /// `∂O_s/∂θ1`, `∂O_s/∂θ2` in thorax axes.
     dos: [Vector3<f64>; 2],
     jacobian: Jacobian,
+    /// Per joint, the last trigonometric argument (θ1, θ2, then θi + offset_i) and its sine
+    /// and cosine: an IK iteration moves only some joints (the girdle reaches θ̂ in one step),
+    /// and a tick's first solve iterate repeats the humerus FK, so the unchanged joints reuse
+    /// their values (the same numbers, bit for bit).
+    trig: [SinCos; 7],
+}
+
+/// A memoised `sin_cos`: the argument and its sine and cosine.
+#[derive(Debug, Clone, Copy)]
+struct SinCos {
+    arg: f64,
+    sin: f64,
+    cos: f64,
+}
+
+impl SinCos {
+    const UNSET: Self = Self {
+        arg: f64::NAN,
+        sin: f64::NAN,
+        cos: f64::NAN,
+    };
+
+    /// `(sin arg, cos arg)`, recomputed only when `arg` differs from the stored one (bit for
+    /// bit, so −0 and 0 are told apart).
+    #[inline]
+    fn of(&mut self, arg: f64) -> (f64, f64) {
+        if arg.to_bits() != self.arg.to_bits() {
+            (self.sin, self.cos) = arg.sin_cos();
+            self.arg = arg;
+        }
+        (self.sin, self.cos)
+    }
 }
 
 impl Data {
@@ -44,6 +76,7 @@ impl Data {
             wrist: IsometryMatrix3::identity(),
             dos: [Vector3::zeros(); 2],
             jacobian: Jacobian::zeros(),
+            trig: [SinCos::UNSET; 7],
         }
     }
 
@@ -131,8 +164,8 @@ pub fn to_isometry_matrix3(iso: &Isometry3<f64>) -> IsometryMatrix3<f64> {
 /// non-finite frames. No allocation.
 pub fn forward_kinematics(model: &KinematicModel, data: &mut Data, q: &Joints) {
     data.q = *q;
-    let (s1, c1) = q[0].sin_cos();
-    let (s2, c2) = q[1].sin_cos();
+    let (s1, c1) = data.trig[0].of(q[0]);
+    let (s2, c2) = data.trig[1].of(q[1]);
     let r = model.r_cs_m;
     let br = &model.base_rot;
     let oc = br * model.oc_base_m + model.base_trans;
@@ -156,7 +189,7 @@ pub fn forward_kinematics(model: &KinematicModel, data: &mut Data, q: &Joints) {
         // RotX(α): y' = c y + s z, z' = −s y + c z; TransX(a) along the old x.
         let y1 = y * m.cos_alpha + z * m.sin_alpha;
         let z1 = z * m.cos_alpha - y * m.sin_alpha;
-        let (st, ct) = (q[k + 2] + m.offset_rad).sin_cos();
+        let (st, ct) = data.trig[k + 2].of(q[k + 2] + m.offset_rad);
         let xn = x * ct + y1 * st;
         let yn = y1 * ct - x * st;
         pos += x * m.a_m + z1 * m.d_m;
@@ -205,11 +238,21 @@ pub fn rotation_vector(r: &Rotation3<f64>) -> Vector3<f64> {
         );
     let c = 0.5 * (m.trace() - 1.0);
     let sn = s.norm();
-    let theta = sn.atan2(c);
     if c > -0.5 {
         // sin θ is well conditioned here (θ < 2π/3): axis·θ = s·θ/sin θ.
-        if sn < 1e-300 { s } else { s * (theta / sn) }
+        if sn < 1e-300 {
+            s
+        } else if sn < 1e-3 && c > 0.0 {
+            // Small angles (every IK iteration after the first): θ/sin θ = asin(x)/x with
+            // x = sin θ, by its series 1 + x²/6 + 3x⁴/40 (truncation < 5e-20 relative, far
+            // below round-off), instead of an atan2.
+            let x2 = sn * sn;
+            s * (1.0 + x2 * (1.0 / 6.0 + x2 * (3.0 / 40.0)))
+        } else {
+            s * (sn.atan2(c) / sn)
+        }
     } else {
+        let theta = sn.atan2(c);
         // Near π: (R + Rᵀ)/2 − cI = (1 − c)·a·aᵀ; take the best-conditioned column.
         let sym = 0.5 * (m + m.transpose()) - Matrix3::identity() * c;
         let k = (0..3)

@@ -272,7 +272,18 @@ fn rotation_vector_is_accurate_small_and_near_pi() {
             rng.random_range(-1.0..1.0),
             rng.random_range(-1.0..1.0),
         ));
-        for ang in [1e-9, 1e-5, 0.3, 2.0, PI - 1e-3, PI - 1e-9] {
+        // 5e-4 and 9.99e-4: the small-angle series; 1.001e-3: atan2 again.
+        for ang in [
+            1e-9,
+            1e-5,
+            5e-4,
+            9.99e-4,
+            1.001e-3,
+            0.3,
+            2.0,
+            PI - 1e-3,
+            PI - 1e-9,
+        ] {
             let r = Rotation3::from_axis_angle(&axis, ang);
             let v = rotation_vector(&r);
             let tol = if ang > 3.0 {

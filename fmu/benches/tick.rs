@@ -15,6 +15,12 @@
 //! processes; the criterion figures that follow use the thread CPU clock
 //! (`core/benches/support`). Run:
 //! `cargo bench -p freexo-fmu --bench tick -- --warm-up-time 1 --measurement-time 3`.
+//!
+//! Instruction counts (independent of the machine's load): with `FREEXO_TICK_PROFILE=n` set,
+//! the bench only builds the controller, runs 200 warm-up ticks and then `n` ticks, prints the
+//! iteration total and exits. Two runs under `valgrind --tool=callgrind` with different `n` give
+//! the instructions of one tick as the difference of the totals over the difference of `n`
+//! (`scripts/tick_instructions.sh` does it).
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -389,7 +395,27 @@ fn bench(cr: &mut Criterion<ThreadCpu>) {
     });
 }
 
+/// The `FREEXO_TICK_PROFILE=n` mode (see the module docs): 200 warm-up ticks, then `n` ticks
+/// along the ADL trajectory (wrapping around), nothing else.
+fn profile_ticks(n: usize) {
+    let inputs = targets(10.0);
+    let mut c = controller();
+    for t in inputs.iter().take(200) {
+        c.tick(t).unwrap();
+    }
+    let mut iterations = 0u64;
+    for k in 0..n {
+        let t = &inputs[200 + k % (inputs.len() - 200)];
+        iterations += u64::from(black_box(c.tick(black_box(t))).unwrap().solution.iterations);
+    }
+    println!("profile: {n} ticks after 200 warm-up ticks, {iterations} IK iterations in all");
+}
+
 fn main() {
+    if let Ok(n) = std::env::var("FREEXO_TICK_PROFILE") {
+        profile_ticks(n.parse().expect("FREEXO_TICK_PROFILE is a tick count"));
+        return;
+    }
     percentiles();
     let mut cr = Criterion::default()
         .with_measurement(ThreadCpu)

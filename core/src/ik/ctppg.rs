@@ -299,11 +299,18 @@ impl CtppgSolver {
     ) -> Joints {
         let p = &self.p;
         let jac = data.jacobian();
-        let fixed_twist = jac * fixed;
-        let res = &Residuals {
-            e_w: res0.e_w - fixed_twist.fixed_rows::<3>(0),
-            e_g: res0.e_g,
-            e_v: res0.e_v - fixed_twist.fixed_rows::<3>(3),
+        let all_free = free.iter().all(|&f| f);
+        let locked_res;
+        let res = if all_free {
+            res0
+        } else {
+            let fixed_twist = jac * fixed;
+            locked_res = Residuals {
+                e_w: res0.e_w - fixed_twist.fixed_rows::<3>(0),
+                e_g: res0.e_g,
+                e_v: res0.e_v - fixed_twist.fixed_rows::<3>(3),
+            };
+            &locked_res
         };
         let w = Joints::from_fn(|i, _| if free[i] { 1.0 } else { 0.0 });
         let mut step = Joints::zeros();
@@ -313,23 +320,32 @@ impl CtppgSolver {
                 // Orientation on joints 3–7 (girdle columns of J_ω are zero).
                 let mut jw: SMatrix<f64, 3, 5> = jac.fixed_view::<3, 5>(0, 2).into_owned();
                 let mut jvr: SMatrix<f64, 3, 5> = jac.fixed_view::<3, 5>(3, 2).into_owned();
-                for c in 0..5 {
-                    if w5[c] == 0.0 {
-                        jw.column_mut(c).fill(0.0);
-                        jvr.column_mut(c).fill(0.0);
+                if !all_free {
+                    for c in 0..5 {
+                        if w5[c] == 0.0 {
+                            jw.column_mut(c).fill(0.0);
+                            jvr.column_mut(c).fill(0.0);
+                        }
                     }
                 }
-                let dr = dls::solve(&jw, &res.e_w, &p.orientation_dls).delta;
+                // One factorisation J_ωrᵀ = QR gives the orientation step (undamped when
+                // σmin ≥ ε, as DLS is there) and the null-space basis.
+                let qr = RowSpaceQr::new(&jw);
+                let dr = qr
+                    .min_norm_solve(&res.e_w, p.orientation_dls.epsilon)
+                    .unwrap_or_else(|| dls::solve(&jw, &res.e_w, &p.orientation_dls).delta);
                 // Girdle descent, in the orientation null space exactly.
                 let dg = [
                     p.girdle_gain * res.e_g[0] * w[0],
                     p.girdle_gain * res.e_g[1] * w[1],
                 ];
                 // Null-space basis of J_ωr: last two columns of Q in J_ωrᵀ = QR.
-                let mut z = null_space_basis(&jw);
-                for c in 0..5 {
-                    if w5[c] == 0.0 {
-                        z.row_mut(c).fill(0.0);
+                let mut z = qr.null_space_basis();
+                if !all_free {
+                    for c in 0..5 {
+                        if w5[c] == 0.0 {
+                            z.row_mut(c).fill(0.0);
+                        }
                     }
                 }
                 // Position on what is left.
@@ -370,57 +386,108 @@ impl CtppgSolver {
             }
         }
         p.stop.limit_step(&mut step);
-        step + fixed
+        if all_free { step } else { step + fixed }
     }
 }
 
-/// Orthonormal 5×2 matrix `Z` with `J Z = 0` for a 3×5 `J`: the last two columns of `Q` in
-/// the Householder factorisation `Jᵀ = Q R`. They are orthogonal to the row space of `J`
-/// whatever its rank (at a rank loss they span only part of the larger null space).
-/// Hand-rolled (3 reflectors applied to two unit vectors) because nalgebra's general `QR`
-/// plus `q()` was measured to dominate the IK tick.
-fn null_space_basis(j: &SMatrix<f64, 3, 5>) -> SMatrix<f64, 5, 2> {
-    let mut a: SMatrix<f64, 5, 3> = j.transpose();
-    let mut vs = [SVector::<f64, 5>::zeros(); 3];
-    let mut active = [false; 3];
-    for k in 0..3 {
-        // Householder vector v (zero above row k) with (I − 2vvᵀ/vᵀv) a_k = ∓|a_k| e_k.
-        let mut v = SVector::<f64, 5>::zeros();
-        for r in k..5 {
-            v[r] = a[(r, k)];
-        }
-        let norm = v.norm();
-        if norm <= 1e-300 {
-            continue;
-        }
-        v[k] += norm.copysign(v[k]);
-        let vv = v.norm_squared();
-        for c in k..3 {
-            let s = 2.0 * v.dot(&a.column(c)) / vv;
+/// The Householder factorisation `Jᵀ = Q·[R; 0]` of a 3×5 `J` (`Q = H0·H1·H2` orthogonal 5×5,
+/// `R` upper-triangular 3×3): from one factorisation, the null-space basis of `J` (the last two
+/// columns of `Q`) and, when `J` is well conditioned, its minimum-norm solution
+/// `J⁺e = Q·[R⁻ᵀe; 0]` (= `Jᵀ(JJᵀ)⁻¹e`, since `JJᵀ = RᵀR`). Hand-rolled (3 reflectors) because
+/// nalgebra's general `QR` plus `q()` was measured to dominate the IK tick.
+struct RowSpaceQr {
+    /// Unit Householder vectors: `H_k = I − 2·v_k·v_kᵀ`, zero above row `k`.
+    v: [SVector<f64, 5>; 3],
+    /// `false` where column `k` was already zero (no reflector; `H_k = I`).
+    active: [bool; 3],
+    /// The upper triangle holds `R` (the strict lower triangle is round-off, unused).
+    r: Matrix3<f64>,
+}
+
+impl RowSpaceQr {
+    fn new(j: &SMatrix<f64, 3, 5>) -> Self {
+        let mut a: SMatrix<f64, 5, 3> = j.transpose();
+        let mut vs = [SVector::<f64, 5>::zeros(); 3];
+        let mut active = [false; 3];
+        for k in 0..3 {
+            // Householder vector v (zero above row k) with (I − 2vvᵀ/vᵀv) a_k = ∓|a_k| e_k.
+            let mut v = SVector::<f64, 5>::zeros();
             for r in k..5 {
-                a[(r, c)] -= s * v[r];
+                v[r] = a[(r, k)];
+            }
+            let norm = v.norm();
+            if norm <= 1e-300 {
+                continue;
+            }
+            v[k] += norm.copysign(v[k]);
+            let vv = v.norm_squared();
+            for c in k..3 {
+                let s = 2.0 * v.dot(&a.column(c)) / vv;
+                for r in k..5 {
+                    a[(r, c)] -= s * v[r];
+                }
+            }
+            vs[k] = v / vv.sqrt();
+            active[k] = true;
+        }
+        Self {
+            v: vs,
+            active,
+            r: a.fixed_view::<3, 3>(0, 0).into_owned(),
+        }
+    }
+
+    /// `Q·x` (apply H2, H1, H0 in turn).
+    fn apply_q(&self, mut x: SVector<f64, 5>) -> SVector<f64, 5> {
+        for k in (0..3).rev() {
+            if self.active[k] {
+                let v = &self.v[k];
+                x -= v * (2.0 * v.dot(&x));
             }
         }
-        vs[k] = v / vv.sqrt();
-        active[k] = true;
+        x
     }
-    // Q = H0 H1 H2; columns 3 and 4 of Q are Q e3, Q e4 (apply H2, H1, H0 in turn).
-    let mut z = SMatrix::<f64, 5, 2>::zeros();
-    z[(3, 0)] = 1.0;
-    z[(4, 1)] = 1.0;
-    for k in (0..3).rev() {
-        if !active[k] {
-            continue;
-        }
-        let v = &vs[k];
+
+    /// Orthonormal 5×2 `Z` with `J·Z = 0`: `Q·e3`, `Q·e4`. They are orthogonal to the row
+    /// space of `J` whatever its rank (at a rank loss they span only part of the larger null
+    /// space).
+    fn null_space_basis(&self) -> SMatrix<f64, 5, 2> {
+        let mut z = SMatrix::<f64, 5, 2>::zeros();
         for c in 0..2 {
-            let s = 2.0 * v.dot(&z.column(c));
-            for r in 0..5 {
-                z[(r, c)] -= s * v[r];
-            }
+            let mut e = SVector::<f64, 5>::zeros();
+            e[3 + c] = 1.0;
+            z.set_column(c, &self.apply_q(e));
         }
+        z
     }
-    z
+
+    /// The minimum-norm solution `J⁺e = Jᵀ(JJᵀ)⁻¹e` — the undamped DLS step — when
+    /// `σmin(J) ≥ epsilon` is certified by the bound `σmin(J) = σmin(R) ≥ 1/‖R⁻¹‖_F`; `None`
+    /// otherwise (near a singularity, where the caller damps, or for non-finite input).
+    fn min_norm_solve(&self, e: &Vector3<f64>, epsilon: f64) -> Option<SVector<f64, 5>> {
+        let r = &self.r;
+        let (u00, u11, u22) = (1.0 / r[(0, 0)], 1.0 / r[(1, 1)], 1.0 / r[(2, 2)]);
+        let u01 = -r[(0, 1)] * u00 * u11;
+        let u12 = -r[(1, 2)] * u11 * u22;
+        let u02 = (r[(0, 1)] * r[(1, 2)] - r[(0, 2)] * r[(1, 1)]) * u00 * u11 * u22;
+        let inv_frobenius_sq =
+            u00 * u00 + u11 * u11 + u22 * u22 + u01 * u01 + u12 * u12 + u02 * u02;
+        // Written so that NaN and ∞ fail the test.
+        if !(inv_frobenius_sq * epsilon * epsilon <= 1.0) {
+            return None;
+        }
+        // Rᵀ y = e by forward substitution, then J⁺e = Q [y; 0].
+        let y0 = e[0] * u00;
+        let y1 = (e[1] - r[(0, 1)] * y0) * u11;
+        let y2 = (e[2] - r[(0, 2)] * y0 - r[(1, 2)] * y1) * u22;
+        Some(self.apply_q(SVector::<f64, 5>::new(y0, y1, y2, 0.0, 0.0)))
+    }
+}
+
+/// Orthonormal 5×2 matrix `Z` with `J Z = 0` for a 3×5 `J` (see
+/// [`RowSpaceQr::null_space_basis`]).
+fn null_space_basis(j: &SMatrix<f64, 3, 5>) -> SMatrix<f64, 5, 2> {
+    RowSpaceQr::new(j).null_space_basis()
 }
 
 /// The orientation (rows 1–3) block of the Jacobian restricted to joints 3–7 and its smallest
