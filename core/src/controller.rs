@@ -243,8 +243,11 @@ impl Controller {
         let home = home_of(&model);
         // Build (or share) the certified surrogate now, not in the first tick.
         let _ = predictor.girdle_surrogate();
+        // `data` always holds FK at `data.q()` (see `tick`).
+        let mut data = Data::new(&model);
+        forward_kinematics(&model, &mut data, &home);
         Ok(Self {
-            data: Data::new(&model),
+            data,
             model,
             solver,
             predictor,
@@ -298,7 +301,19 @@ impl Controller {
         let humerus_rad = match input.humerus_rad {
             Some(h) => h,
             None => {
-                forward_kinematics(&self.model, &mut self.data, &q_start);
+                // The last solve left FK (and the Jacobian) at its solution in `data`, which
+                // is `q_start` unless a warm start was given or the state was set: compute FK
+                // only when `data` holds another configuration (bitwise; FK is a function
+                // of θ, so the humerus angles are the same either way).
+                if self
+                    .data
+                    .q()
+                    .iter()
+                    .zip(q_start.iter())
+                    .any(|(a, b)| a.to_bits() != b.to_bits())
+                {
+                    forward_kinematics(&self.model, &mut self.data, &q_start);
+                }
                 let h = humerus_angles(self.data.gh_centre_m(), self.data.elbow_centre_m())?;
                 [h.phi_po_rad, h.phi_az_rad]
             }

@@ -472,8 +472,8 @@ impl RowSpaceQr {
         let u02 = (r[(0, 1)] * r[(1, 2)] - r[(0, 2)] * r[(1, 1)]) * u00 * u11 * u22;
         let inv_frobenius_sq =
             u00 * u00 + u11 * u11 + u22 * u22 + u01 * u01 + u12 * u12 + u02 * u02;
-        // Written so that NaN and ∞ fail the test.
-        if !(inv_frobenius_sq * epsilon * epsilon <= 1.0) {
+        let ratio_sq = inv_frobenius_sq * epsilon * epsilon;
+        if !ratio_sq.is_finite() || ratio_sq > 1.0 {
             return None;
         }
         // Rᵀ y = e by forward substitution, then J⁺e = Q [y; 0].
