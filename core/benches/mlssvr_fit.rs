@@ -15,6 +15,12 @@
 //!   folds), so the ratio carries over.
 //! - `4000-full`: the whole toolbox grid (1210 points) on that 2-fold split; the literal side
 //!   timed on one point and extrapolated to 1210.
+//! - `script DIR` (run by `scripts/bench_training.py`, which times numpy on the same rows): writes
+//!   the data `DIR/data_<n>.csv` (x0, x1, y0, y1, group) for n = 1000, 2000, 4000 and
+//!   `DIR/freexo.json` with the times of one fit (γ = 0.5, λ = 2⁻¹⁰, p = 0.5, Cholesky route),
+//!   of the decompositions alone (faer's blocked Cholesky, tridiagonal reduction and self-adjoint
+//!   eigen solver, and nalgebra's Cholesky and symmetric eigen solver before them, on that fit's
+//!   shifted kernel matrix), and of the full toolbox grid at n = 4000 on the 2-fold split.
 
 use std::time::Instant;
 
@@ -106,7 +112,74 @@ fn grid_4000(full: bool) {
     );
 }
 
+/// The single fit the script compares with numpy (the issue's `freexo train --gamma 0.5
+/// --lambda 2^-10 --p 0.5`).
+const SCRIPT_FIT: (f64, f64, f64) = (0.5, 1.0 / 1024.0, 0.5);
+
+/// `script DIR`: data files and freexo's times as JSON (see the module docs).
+fn script(dir: &std::path::Path) {
+    std::fs::create_dir_all(dir).expect("create the script's folder");
+    let mut fits = Vec::new();
+    let mut decompositions = Vec::new();
+    for n in [1000, 2000, 4000] {
+        let d = data(n);
+        let mut csv = String::from("x0,x1,y0,y1,group\n");
+        for i in 0..n {
+            csv += &format!(
+                "{:e},{:e},{:e},{:e},{}\n",
+                d.x[i][0], d.x[i][1], d.y[i][0], d.y[i][1], d.groups[i]
+            );
+        }
+        std::fs::write(dir.join(format!("data_{n}.csv")), csv).expect("write the data");
+        let (x, y) = (matrix(&d.x), matrix(&d.y));
+        let (gamma, lambda, p) = SCRIPT_FIT;
+        let params = MlsSvr::params().gamma(gamma).lambda(lambda).p(p);
+        let (t_fit, model) = secs(|| params.fit_matrix(&x, &y, SolverRoute::Cholesky).unwrap());
+        assert_eq!(model.diagnostics().route, SolverRoute::Cholesky);
+        fits.push(format!("\"{n}\": {t_fit}"));
+        // The decompositions alone, on the fit's first system matrix c·K + g·I.
+        let k = freexo_core::mlssvr::kernel::kernel_matrix(p, &x, &x);
+        let a = &k * (2.0 / lambda) + DMatrix::identity(n, n) * (1.0 / gamma);
+        let fa = faer::Mat::from_fn(n, n, |i, j| a[(i, j)]);
+        let (t_llt, _) = secs(|| fa.llt(faer::Side::Lower).unwrap());
+        let (t_evd, _) = secs(|| fa.self_adjoint_eigen(faer::Side::Lower).unwrap());
+        let (t_na_llt, _) = secs(|| a.clone().cholesky().unwrap());
+        let t_na_evd = if n <= 2000 {
+            secs(|| nalgebra::SymmetricEigen::new(a.clone())).0
+        } else {
+            f64::NAN
+        };
+        let (t_trid, _) = secs(|| nalgebra::linalg::SymmetricTridiagonal::new(a.clone()));
+        decompositions.push(format!(
+            "\"{n}\": {{\"faer_llt\": {t_llt}, \"faer_eigen\": {t_evd}, \"nalgebra_llt\": {t_na_llt}, \"nalgebra_eigen\": {}, \"nalgebra_tridiagonal\": {t_trid}}}",
+            if t_na_evd.is_nan() { "null".to_string() } else { t_na_evd.to_string() }
+        ));
+    }
+    // The full toolbox grid at n = 4000, 2 folds (train 3200 / validate 800 and the reverse).
+    let n = 4000;
+    let d = data(n);
+    let (x, y) = (matrix(&d.x), matrix(&d.y));
+    let groups: Vec<u32> = (0..n).map(|i| u32::from(i >= 3200)).collect();
+    let gs = GridSearch::new().grid(Grid::toolbox());
+    let (t_grid, res) = secs(|| gs.run_matrix(&x, &y, Some(&groups), &|_, _| {}).unwrap());
+    let json = format!(
+        "{{\"threads\": {}, \"fit\": {{{}}}, \"decompositions\": {{{}}}, \"grid_4000\": {{\"seconds\": {t_grid}, \"points\": {}, \"fallbacks\": {}, \"best_mse\": {:e}}}}}\n",
+        rayon::current_num_threads(),
+        fits.join(", "),
+        decompositions.join(", "),
+        res.points.len(),
+        res.n_cholesky_fallbacks,
+        res.best_mse
+    );
+    std::fs::write(dir.join("freexo.json"), json).expect("write freexo.json");
+}
+
 fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(i) = args.iter().position(|a| a == "script") {
+        script(std::path::Path::new(args.get(i + 1).expect("script DIR")));
+        return;
+    }
     if std::env::args().any(|a| a == "4000-full") {
         grid_4000(true);
         return;

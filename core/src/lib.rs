@@ -36,9 +36,9 @@ pub mod mlssvr;
 pub mod poly;
 pub use filter::{Butterworth, StreamingFilter, StreamingFilterState, filtfilt};
 pub use metrics::{OutputScore, score, score_outputs};
-pub use mlssvr::{
-    FoldScheme, GirdlePredictor, Grid, GridSearch, MlsSvr, MlsSvrModel, MlsSvrParams,
-};
+#[cfg(feature = "training")]
+pub use mlssvr::GridSearch;
+pub use mlssvr::{FoldScheme, GirdlePredictor, Grid, MlsSvr, MlsSvrModel, MlsSvrParams};
 pub use poly::PolyBaseline;
 
 // --- human kinematics (issue 5) ---

@@ -36,9 +36,12 @@ use std::sync::{Arc, OnceLock};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
+#[cfg(feature = "training")]
 use crate::metrics;
 use crate::{Error, Result};
-pub use grid::{CvRecord, FoldScheme, Grid, GridPoint, GridSearch, GridSearchResult};
+#[cfg(feature = "training")]
+pub use grid::GridSearch;
+pub use grid::{CvRecord, FoldScheme, Grid, GridPoint, GridSearchResult};
 pub use params::MlsSvrParams;
 use predict::FastPredictor;
 pub use solver::{SolveDiagnostics, SolverRoute};
@@ -109,6 +112,7 @@ impl Channel {
         vec![Self::new("phi_ed", "rad"), Self::new("phi_pr", "rad")]
     }
 
+    #[cfg(feature = "training")]
     fn generic(prefix: &str, count: usize) -> Vec<Self> {
         (0..count)
             .map(|i| Self::new(&format!("{prefix}{i}"), "1"))
@@ -162,6 +166,7 @@ pub struct MlsSvrModel {
     surrogate: Arc<OnceLock<Option<CertifiedSurrogate>>>,
 }
 
+#[cfg(feature = "training")]
 fn check_finite(field: &str, m: &DMatrix<f64>) -> Result<()> {
     if let Some((idx, v)) = m.iter().enumerate().find(|(_, v)| !v.is_finite()) {
         let (row, col) = (idx % m.nrows(), idx / m.nrows());
@@ -174,6 +179,7 @@ fn check_finite(field: &str, m: &DMatrix<f64>) -> Result<()> {
     Ok(())
 }
 
+#[cfg(feature = "training")]
 pub(crate) fn check_dims(field: &str, x: &DMatrix<f64>, y: &DMatrix<f64>) -> Result<()> {
     if x.nrows() != y.nrows() {
         return Err(Error::ShapeMismatch {
@@ -208,10 +214,12 @@ pub(crate) fn check_dims(field: &str, x: &DMatrix<f64>, y: &DMatrix<f64>) -> Res
 }
 
 /// Rows of `[f64; N]` as an n×N matrix.
+#[cfg(feature = "training")]
 pub(crate) fn rows_to_matrix<const N: usize>(rows: &[[f64; N]]) -> DMatrix<f64> {
     DMatrix::from_fn(rows.len(), N, |i, j| rows[i][j])
 }
 
+#[cfg(feature = "training")]
 impl Normalisation {
     fn fit(x: &DMatrix<f64>) -> Self {
         let n = x.nrows() as f64;
@@ -234,6 +242,8 @@ impl Normalisation {
     }
 }
 
+/// Fitting (training builds only: the `training` feature, on by default, off in the FMU).
+#[cfg(feature = "training")]
 impl MlsSvrParams {
     /// Fits the girdle predictor: `x` rows [φpo, φaz] (rad), `y` rows [φed, φpr] (rad). Uses
     /// the structured Cholesky route ([`SolverRoute::Cholesky`]).
