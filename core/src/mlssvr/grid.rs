@@ -3,8 +3,10 @@
 //!
 //! Cost: one orthogonal reduction of the training kernel per (fold, p), `K = Q·T·Qᵀ` with T
 //! tridiagonal (the first stage of the eigendecomposition `K = QΛQᵀ`; it diagonalises every
-//! system `σ₁K + σ₀I` just as well, into tridiagonal systems solved in O(n), and costs half as
-//! much with nalgebra), reused for every (γ, λ); the p values run in parallel (rayon). Points
+//! system `σ₁K + σ₀I` just as well, into tridiagonal systems solved in O(n), and costs about
+//! half as much: no eigenvectors), on faer, reused for every (γ, λ); the p values run in
+//! parallel (rayon), and so do faer's blocked kernels inside each. The search is in the
+//! `training` feature (see [`GridSearch`]); the result types are always there. Points
 //! whose system is too ill-conditioned (`condition·ε ≥ RELIABLE_LIMIT`, condition from a
 //! Gershgorin bound) or whose tridiagonal factorisation fails are re-solved on the dense-basis
 //! Cholesky route and counted in [`GridSearchResult::n_cholesky_fallbacks`].

@@ -146,6 +146,15 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             mse.sqrt()
         );
     }
+    if let Some(g) = &out.search {
+        println!(
+            "grid search: {} folds, {} of {} (point, fold) solves redone on the Cholesky route (ill-conditioned), largest condition estimate {:.1e}",
+            g.n_folds,
+            g.n_cholesky_fallbacks,
+            g.points.len() * g.n_folds,
+            g.max_condition
+        );
+    }
     println!(
         "training R²: MLS-SVR φed {:.4}, φpr {:.4}; polynomial φed {:.4}, φpr {:.4} (on {})",
         r.training_r2_mlssvr[0],

@@ -5,7 +5,7 @@
 use super::angles::AnglesTrial;
 use super::model_file::{GirdleModel, TrainingRecord};
 use crate::{Error, Result};
-use freexo_core::mlssvr::{FoldScheme, Grid, GridSearch, MlsSvrParams};
+use freexo_core::mlssvr::{FoldScheme, Grid, GridSearch, GridSearchResult, MlsSvrParams};
 use freexo_core::{GirdlePredictor, PolyBaseline};
 use std::path::Path;
 
@@ -129,6 +129,8 @@ pub struct TrainOutcome {
     pub model: GirdleModel,
     /// The chosen hyper-parameters.
     pub params: MlsSvrParams,
+    /// The grid search (every point, folds, Cholesky fallbacks), when it chose them.
+    pub search: Option<GridSearchResult>,
 }
 
 /// Trains on the given trials. `progress(done, total)` reports the grid search.
@@ -221,7 +223,11 @@ pub fn train(
         date: now_utc(),
     };
     let model = GirdleModel::new(mls, poly, cfg.filter_hz, FILTER_ORDER, record)?;
-    Ok(TrainOutcome { model, params })
+    Ok(TrainOutcome {
+        model,
+        params,
+        search: cv,
+    })
 }
 
 /// Current UTC time as `YYYY-MM-DDTHH:MM:SSZ` (civil-from-days, no time-zone database).
