@@ -119,14 +119,17 @@ def grid_eigen(x, y, folds):
     return sse
 
 
-def demo_grid(work: Path) -> float:
+def demo_grid(work: Path):
+    """The demo's training: session 1, the paper's motions, toolbox grid, leave one trial out."""
     angles = work / "angles"
     if not angles.is_dir():
         sh(BIN, "convert", ROOT / "datasets" / "synthetic" / "c3d", "-o", work / "markers")
         sh(BIN, "angles", work / "markers", "-o", angles)
-    files = sorted(str(f) for f in angles.rglob("*.parquet"))
-    dt, _ = timed(lambda: sh(BIN, "train", *files, "-o", work / "model.json"))
-    return dt
+    files = sorted(str(f) for f in angles.rglob("*.parquet") if "session1" in str(f))
+    dt, r = timed(lambda: sh(BIN, "train", *files, "-o", work / "model.json",
+                             "--motions", "clean_table,reach_to_mouth,arm_cycling"))
+    grid_line = next((l for l in r.stdout.splitlines() if l.startswith("grid search:")), "")
+    return dt, grid_line
 
 
 def main():
@@ -176,8 +179,8 @@ def main():
     print(f"{'grid n=4000, 1210 points, 2 folds: numpy eigh':<44} {g['seconds']:9.2f} {t_grid:9.2f} "
           f"{g['seconds'] / t_grid:6.2f}x   (best MSE {g['best_mse']:.4e} vs {best_np:.4e}; "
           f"{g['fallbacks']} Cholesky fallbacks)")
-    t_demo = demo_grid(work)
-    print(f"{'demo full grid (2000-sample cap, freexo train)':<44} {t_demo:9.2f} {'':>9} {'':>7}")
+    t_demo, grid_line = demo_grid(work)
+    print(f"{'demo full grid (2000-sample cap, freexo train)':<44} {t_demo:9.2f} {'':>9} {'':>7}   ({grid_line})")
 
 
 if __name__ == "__main__":
