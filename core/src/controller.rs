@@ -193,6 +193,10 @@ pub struct Controller {
     solver: CtppgSolver,
     predictor: MlsSvrModel,
     filters: Option<[StreamingFilter; 2]>,
+    /// Scratch of the same layout as `filters`: a tick filters on it and swaps it in only when
+    /// the IK succeeds (so an error leaves the state unchanged; `clone_from` reuses its
+    /// buffers, so a tick does not allocate).
+    filters_next: Option<[StreamingFilter; 2]>,
     filters_primed: bool,
     theta: Joints,
     home: Joints,
@@ -201,7 +205,7 @@ pub struct Controller {
 }
 
 /// The home pose: every joint at 0 clamped into its limits (θ6 = 0 is the extended elbow).
-fn home_of(model: &KinematicModel) -> Joints {
+pub(crate) fn home_of(model: &KinematicModel) -> Joints {
     model.clamp_to_limits(&Joints::zeros())
 }
 
@@ -239,11 +243,15 @@ impl Controller {
         let home = home_of(&model);
         // Build (or share) the certified surrogate now, not in the first tick.
         let _ = predictor.girdle_surrogate();
+        // `data` always holds FK at `data.q()` (see `tick`).
+        let mut data = Data::new(&model);
+        forward_kinematics(&model, &mut data, &home);
         Ok(Self {
-            data: Data::new(&model),
+            data,
             model,
             solver,
             predictor,
+            filters_next: filters.clone(),
             filters,
             filters_primed: false,
             theta: home,
@@ -293,7 +301,19 @@ impl Controller {
         let humerus_rad = match input.humerus_rad {
             Some(h) => h,
             None => {
-                forward_kinematics(&self.model, &mut self.data, &q_start);
+                // The last solve left FK (and the Jacobian) at its solution in `data`, which
+                // is `q_start` unless a warm start was given or the state was set: compute FK
+                // only when `data` holds another configuration (bitwise; FK is a function
+                // of θ, so the humerus angles are the same either way).
+                if self
+                    .data
+                    .q()
+                    .iter()
+                    .zip(q_start.iter())
+                    .any(|(a, b)| a.to_bits() != b.to_bits())
+                {
+                    forward_kinematics(&self.model, &mut self.data, &q_start);
+                }
                 let h = humerus_angles(self.data.gh_centre_m(), self.data.elbow_centre_m())?;
                 [h.phi_po_rad, h.phi_az_rad]
             }
@@ -307,8 +327,8 @@ impl Controller {
             });
         }
         // Filter on a copy so that an IK error leaves the state unchanged.
-        let mut filters = self.filters.clone();
-        let girdle_target_rad = match filters.as_mut() {
+        self.filters_next.clone_from(&self.filters);
+        let girdle_target_rad = match self.filters_next.as_mut() {
             None => predicted_rad,
             Some(f) => {
                 if !self.filters_primed {
@@ -325,7 +345,7 @@ impl Controller {
             girdle_target_rad,
             &q_start,
         )?;
-        self.filters = filters;
+        std::mem::swap(&mut self.filters, &mut self.filters_next);
         self.filters_primed = true;
         self.theta = solution.q;
         self.ticks += 1;
