@@ -11,8 +11,10 @@ Tolerance. The demo's system is ill-conditioned (the shipped file records the so
 κ(H) ≈ 1.2e11), so two backward-stable solvers — nalgebra's unblocked Cholesky, which trained the
 shipped file, and faer's blocked one, which trains now — may each miss the exact α by about
 κ·ε relative, and so differ from each other by up to 2·κ·ε (first-order forward-error bound;
-ε = 2.2e-16). α and b are held to that bound; what a user sees, the predictions, must agree to
-1e-9 rad on a dense grid over the FMU's input box and on the training inputs themselves.
+ε = 2.2e-16). α and b are held to that bound; what a user sees, the predictions, are held on a
+dense grid over the FMU's input box and on the training inputs to twice the residual a
+backward-stable solve may leave, 2·ε·‖H‖∞·max|α| (2.5e-6 rad for the shipped file; measured
+2.8e-7 rad between nalgebra and faer, 2026-12-20).
 """
 import json
 from pathlib import Path
@@ -67,8 +69,16 @@ def test_shipped_and_retrained_models_predict_the_same(retrained):
     ed_b, pr_b = freexo.GirdleModel.load(str(path)).predict(po, az)
     d = max(float(np.max(np.abs(np.asarray(ed_a) - np.asarray(ed_b)))),
             float(np.max(np.abs(np.asarray(pr_a) - np.asarray(pr_b)))))
-    print(f"shipped vs retrained predictions: max |d| {d:.1e} rad over {po.size} inputs")
-    assert d <= 1e-9
+    # A backward-stable solve leaves a residual |H·dα| <= ε·‖H‖∞·max|α| per row; the prediction
+    # K·(weights of α) + b moves by about that much, so two solvers differ by up to twice it.
+    mls = shipped["mlssvr"]
+    hp = mls["hyper_parameters"]
+    n, m = np.array(mls["alpha"]).shape
+    h_norm = (m + m / hp["lambda"]) * n + 1.0 / hp["gamma"]
+    bound = 2.0 * EPS * h_norm * float(np.max(np.abs(np.array(mls["alpha"]))))
+    print(f"shipped vs retrained predictions: max |d| {d:.1e} rad over {po.size} inputs "
+          f"(bound 2 eps ||H|| max|alpha| = {bound:.1e} rad)")
+    assert d <= bound
 
 
 def _retrain(tmp_path):
