@@ -22,7 +22,8 @@ import closed_loop as cl  # noqa: E402
 J = range(1, 8)
 CONTROLLER = ([(n, "Real") for n in cl.TARGETS] + [(f"measured_theta_{i}", "Real") for i in J]
               + [(f"theta_{i}", "Real") for i in J]
-              + [("position_error", "Real"), ("orientation_error", "Real"),
+              + [("phi_ed", "Real"), ("phi_pr", "Real"),
+                 ("position_error", "Real"), ("orientation_error", "Real"),
                  ("use_measured_theta", "Boolean")])
 PLANT = ([(f"theta_cmd_{i}", "Real") for i in J] + [(f"measured_theta_{i}", "Real") for i in J]
          + [(f"torque_{i}", "Real") for i in J]
