@@ -547,10 +547,11 @@ def main():
             run = simulate_container(args.system, traj, args.stop_time)
         wall = time.perf_counter() - wall
         run = with_targets(run, traj)
+        stepped = run["time"] > run["time"][0] if args.master != "ssp" else slice(None)
         lag = np.max(np.abs(np.column_stack(
-            [run[f"theta_{i}"] - run[f"measured_theta_{i}"] for i in JOINTS])))
+            [run[f"theta_{i}"][stepped] - run[f"measured_theta_{i}"][stepped] for i in JOINTS])))
         print(f"{args.master}: {len(run)} rows, t = {run['time'][0]:.3f} … {run['time'][-1]:.3f} s, "
-              f"{wall:.1f} s wall; max |theta - measured_theta| = {lag:.3e} rad; "
+              f"{wall:.1f} s wall; max |theta - measured_theta| after the first step = {lag:.3e} rad; "
               f"all finite: {all(np.all(np.isfinite(run[n])) for n in run.dtype.names)}")
         print(write_run(run, args.output))
 

@@ -41,6 +41,9 @@ pub enum Command {
     Demo(crate::commands::demo::Args),
     /// Render the paper's figures (PNG + SVG) and index.html from evaluate/ik outputs.
     Report(crate::commands::report::Args),
+    // --- closed loop (issue 15) ---
+    /// Tracking errors of closed-loop runs (scripts/closed_loop.py simulate) and their figure.
+    Tracking(crate::commands::tracking::Args),
 }
 
 /// Entry point used by `main.rs`.
@@ -91,6 +94,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Mcap(a) => crate::commands::mcap::run(a),
         Command::Report(a) => crate::commands::report::run(a),
         Command::Demo(a) => crate::commands::demo::run(a),
+        Command::Tracking(a) => crate::commands::tracking::run(a),
     }
 }
 

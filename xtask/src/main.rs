@@ -12,7 +12,10 @@
 //!   (`freexo_plant.fmu`; resources: the kinematic model). Each FMU gets its
 //!   `documentation/index.html` and the licences in `documentation/licenses/` (FMI 2.0 §2.3;
 //!   see [`documentation_entries`]); each is zipped to a temp file and renamed (never a partial
-//!   output).
+//!   output). Then the fmpy tests' inputs beside them (`adl_wrist.csv`, `adl_theta.csv`) and
+//!   the closed loop's system files `freexo_closed_loop.ssp` and `freexo_closed_loop.fmu`
+//!   (`scripts/closed_loop.py build`, run with the Python of `FREEXO_PYTHON` or `.venv/`; see
+//!   [`closed_loop`]).
 //! - `cargo xtask render`: only refreshes the committed model descriptions.
 
 use std::io::Write as _;
@@ -160,6 +163,44 @@ fn fmu(args: &[String]) -> anyhow::Result<()> {
     let rows = engine::adl_theta_rows(10.0);
     write_atomic(&csv, engine::rows_csv(&commands, &rows).as_bytes())?;
     println!("xtask: wrote {}", csv.display());
+    // 5. The closed loop's SSP and container FMU, from the FMUs and the ADL trajectory.
+    closed_loop(&root, out.parent().unwrap_or(Path::new(".")))
+}
+
+/// Builds `dir/freexo_closed_loop.ssp` and `dir/freexo_closed_loop.fmu` with
+/// `scripts/closed_loop.py build dir` (fmpy's SSP and container tooling), run by the Python of
+/// `FREEXO_PYTHON` or else `.venv/bin/python` (what `scripts/setup.sh` makes). Without either
+/// they are named and left out, except with `CI=true`; a Python that fails is an error.
+fn closed_loop(root: &Path, dir: &Path) -> anyhow::Result<()> {
+    let python = std::env::var_os("FREEXO_PYTHON")
+        .map(PathBuf::from)
+        .or_else(|| Some(root.join(".venv/bin/python")).filter(|p| p.exists()));
+    let Some(python) = python else {
+        let why = "no Python with fmpy (set FREEXO_PYTHON or run scripts/setup.sh)";
+        if std::env::var("CI").is_ok_and(|v| v == "true" || v == "1") {
+            bail!("freexo_closed_loop.ssp/.fmu NOT built: {why} (required with CI=true)");
+        }
+        println!("  left out: freexo_closed_loop.ssp and .fmu: {why}");
+        return Ok(());
+    };
+    let status = std::process::Command::new(&python)
+        .arg(root.join("scripts/closed_loop.py"))
+        .arg("build")
+        .arg(dir)
+        .status()
+        .with_context(|| format!("running {}", python.display()))?;
+    if !status.success() {
+        bail!(
+            "{} scripts/closed_loop.py build {} failed ({status})",
+            python.display(),
+            dir.display()
+        );
+    }
+    println!(
+        "xtask: wrote {} and {}",
+        dir.join("freexo_closed_loop.ssp").display(),
+        dir.join("freexo_closed_loop.fmu").display()
+    );
     Ok(())
 }
 

@@ -13,4 +13,5 @@ pub mod evaluate;
 pub mod ik;
 pub mod mcap;
 pub mod report;
+pub mod tracking;
 pub mod train;

@@ -16,4 +16,6 @@ pub mod model_file;
 pub mod report;
 pub mod synthetic;
 pub mod tables;
+#[cfg(feature = "cli")]
+pub mod tracking;
 pub mod training;
