@@ -8,7 +8,8 @@
     python scripts/closed_loop.py container LOOP.ssp -o LOOP.fmu
     python scripts/closed_loop.py simulate target/fmu/freexo_closed_loop.ssp \
         --trajectory target/fmu/adl_wrist.csv --stop-time 10 \
-        [--master sequential|ssp|container] [--set plant.noise_std_rad=1e-3 ...] -o RUN.csv
+        [--master sequential|ssp|container] [--set plant.noise_std_rad=1e-3 ...] \
+        [--start-at-home] -o RUN.csv
 
 The loop: system inputs target_px..target_qz → controller (freexo, use_measured_theta = true)
 → theta_1..7 → plant (freexo_plant) theta_cmd_1..7 → measured_theta_1..7 → controller
@@ -390,15 +391,17 @@ def run_array(times, columns):
     return out
 
 
-def simulate_sequential(ssp, trajectory, stop_time, overrides=None):
+def simulate_sequential(ssp, trajectory, stop_time, overrides=None, start_at_home=False):
     """The sequential (Gauss–Seidel) master on fmpy's FMU2Slave. Each step [t, t + h]: the
     controller gets the target at t and the plant's measurement at t and steps; the plant gets
     the controller's fresh θ and steps. Parameters: the SSP's set updated by `overrides`
-    (component.variable → value, any variable of the two FMUs). Rows: t0 (after
+    (component.variable → value, any variable of the two FMUs); `start_at_home` drops the SSP's
+    initial pose (the plant starts at its default, the controller's home pose). Rows: t0 (after
     initialisation) and the end of every step; every doStep must return fmi2OK."""
     import tempfile
 
-    values = ssp_parameters(ssp)
+    values = {k: v for k, v in ssp_parameters(ssp).items()
+              if not (start_at_home and k.startswith("plant.theta0_"))}
     values.update(overrides or {})
     params = by_component(values)
     t0 = float(trajectory["time"][0])
@@ -517,6 +520,9 @@ def main():
     m.add_argument("--master", choices=["sequential", "ssp", "container"], default="sequential")
     m.add_argument("--set", action="append", default=[],
                    help="component.variable=value (sequential master only)")
+    m.add_argument("--start-at-home", action="store_true",
+                   help="the plant starts at the controller's home pose, not the SSP's initial pose "
+                        "(sequential master only)")
     m.add_argument("-o", "--output", required=True, help="the run CSV (freexo tracking reads it)")
     args = ap.parse_args()
     if args.cmd == "build":
@@ -534,13 +540,14 @@ def main():
         import time
 
         traj = read_trajectory(args.trajectory)
-        if args.set and args.master != "sequential":
-            raise SystemExit("--set works with --master sequential only (the SSP runner and the "
-                             "container take the system file's parameter values)")
+        if (args.set or args.start_at_home) and args.master != "sequential":
+            raise SystemExit("--set and --start-at-home work with --master sequential only (the "
+                             "SSP runner and the container take the system file's parameter values)")
         wall = time.perf_counter()
         if args.master == "sequential":
             overrides = {k: v for k, v in parse_set(args.set).items() if k not in PARAMETERS}
-            run = simulate_sequential(args.system, traj, args.stop_time, overrides)
+            run = simulate_sequential(args.system, traj, args.stop_time, overrides,
+                                      args.start_at_home)
         elif args.master == "ssp":
             run = simulate_parallel_ssp(args.system, traj, args.stop_time)
         else:

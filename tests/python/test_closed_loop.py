@@ -1,12 +1,15 @@
-"""The closed loop of issue 15 (docs/closed-loop.md): the SSP that scripts/closed_loop.py writes.
+"""The closed loop of issue 15 (docs/closed-loop.md): the system files scripts/closed_loop.py
+writes, and the loop of the packed FMUs under its three masters.
 
-So far (part C in progress) this checks the system file itself, on stand-in FMUs that carry
-only a modelDescription.xml with the two FMUs' variable names: it passes fmpy's SSP schema
-check, fmpy reads back the loop's connections (controller θ → plant command, plant measurement
-→ controller warm start, the targets in, the outputs out) and the bound, typed parameter set,
-and bad parameters are refused with their names; the container FMU built from it carries the two
-components, the 14 connections and the parameters. Simulating the SSP and the container needs the
-packed plant FMU and is not written yet.
+On stand-in FMUs (a modelDescription.xml with the two FMUs' variable names): the SSP passes
+fmpy's schema check, fmpy reads back the loop's connections and the bound, typed parameter set,
+bad parameters are refused by name, and the container FMU carries the two components, the 14
+connections and the parameters. On the packed FMUs (target/fmu/freexo_closed_loop.ssp and .fmu,
+which `cargo xtask fmu` builds), 10 s of the synthetic ADL trajectory at 1 ms: every step OK and
+every output finite; the wrist and girdle tracking errors (from `freexo tracking`) bounded by the
+servo's bandwidth where the servo is linear; the ideal plant under the sequential master equal
+to the open-loop FMU; noise and a torque limit degrading tracking without a NaN; the SSP runner
+equal to the container one step later. Run with -s to see the figures and the wall times.
 """
 import sys
 import zipfile

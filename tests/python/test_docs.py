@@ -2,8 +2,9 @@
 shell example marked runnable (a fenced block whose info string is ``sh run``) runs as shown.
 
 Pages: README.md, docs/*.md, datasets/README.md. Runnable blocks run with ``bash -euo pipefail``
-in a fresh temporary folder that holds symlinks to the repository's ``datasets``, ``target`` and
-``fmu`` (the committed sample, the built binary / packed FMU, the shipped model) and, beside it, ``shared`` (so
+in a fresh temporary folder that holds symlinks to the repository's ``datasets``, ``target``,
+``fmu`` and ``scripts`` (the committed sample, the built binary / packed FMU, the shipped model,
+the helper scripts) and, beside it, ``shared`` (so
 ``../shared`` resolves as in the repository), with ``target/release`` and ``.venv/bin`` first on
 ``PATH``. So a documented command cannot rot: it is run on the committed sample, and whatever it
 writes lands in the temporary folder.
@@ -112,7 +113,7 @@ def test_runnable_example_runs(page, line, text, tmp_path):
         pytest.skip(f"{SHARED} absent: the example reads ../shared")
     work = tmp_path / "work"
     work.mkdir()
-    for name in ("datasets", "target", "fmu"):
+    for name in ("datasets", "target", "fmu", "scripts"):
         (work / name).symlink_to(ROOT / name)
     if SHARED.exists():
         (tmp_path / "shared").symlink_to(SHARED)

@@ -3,7 +3,7 @@
 use crate::experiment::ik_run::kinematic_model;
 use crate::experiment::io::write_bytes;
 use crate::experiment::report::render;
-use crate::experiment::tracking::{TrackingRun, TrackingSummary, figure};
+use crate::experiment::tracking::{TrackingRun, TrackingSummary, figure, table};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -15,8 +15,8 @@ pub struct Args {
     /// the figure, labelled by its file stem.
     #[arg(required = true)]
     pub runs: Vec<PathBuf>,
-    /// Output directory: `tracking.json` (max, p99, RMS per run), `<run>.tracking.csv` (the
-    /// errors per row) and the figure (PNG + SVG).
+    /// Output directory: `tracking.json` (max, p99, RMS per run), the same as a Markdown table
+    /// `tracking.md`, `<run>.tracking.csv` (the errors per row) and the figure (PNG + SVG).
     #[arg(short, long)]
     pub output: PathBuf,
     /// File stem of the figure.
@@ -38,30 +38,17 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     std::fs::create_dir_all(&args.output)
         .map_err(|e| anyhow::anyhow!("creating {}: {e}", args.output.display()))?;
     let summaries: Vec<TrackingSummary> = runs.iter().map(TrackingRun::summary).collect();
-    println!(
-        "{:<24} {:>7} {:>22} {:>24} {:>22}",
-        "run", "rows", "wrist pos. max/p99 mm", "wrist orient. max/p99 mrad", "girdle max/p99 mrad"
-    );
-    for s in &summaries {
-        println!(
-            "{:<24} {:>7} {:>10.3} /{:>10.3} {:>12.3} /{:>10.3} {:>10.3} /{:>10.3}",
-            s.run,
-            s.rows,
-            1e3 * s.position_error_m.max,
-            1e3 * s.position_error_m.p99,
-            1e3 * s.orientation_error_rad.max,
-            1e3 * s.orientation_error_rad.p99,
-            1e3 * s.girdle_error_rad.max,
-            1e3 * s.girdle_error_rad.p99,
-        );
-    }
+    let table = table(&summaries);
+    print!("{}", table.to_text());
     for r in &runs {
         let csv = args.output.join(format!("{}.tracking.csv", r.name));
         write_bytes(&csv, r.rows_csv().as_bytes())?;
     }
     let json = args.output.join("tracking.json");
     write_bytes(&json, serde_json::to_string_pretty(&summaries)?.as_bytes())?;
-    println!("summary: {}", json.display());
+    let md = args.output.join("tracking.md");
+    write_bytes(&md, table.to_markdown().as_bytes())?;
+    println!("summary: {} and {}", json.display(), md.display());
     render(&figure(&runs, &args.figure), &args.output)?;
     println!(
         "figure: {}",

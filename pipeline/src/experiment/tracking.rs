@@ -14,6 +14,7 @@
 //!   joints against the controller's predicted rhythm.
 
 use super::report::{Figure, Panel, Rgb, Series, colors};
+use super::tables::TextTable;
 use crate::{Error, Result};
 use freexo_core::KinematicModel;
 use freexo_core::kinematics::{Data, forward_kinematics, orientation_error};
@@ -84,16 +85,16 @@ impl Stats {
     }
 }
 
-/// One run's summary (`tracking.json` holds one per run).
+/// One run's summary over its rows after the first (`tracking.json` holds one per run).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TrackingSummary {
     /// The run's name.
     pub run: String,
     /// The file read.
     pub file: String,
-    /// Rows.
+    /// Rows summarised (all but the first).
     pub rows: usize,
-    /// Time span `[first, last]`, s.
+    /// Time span `[first, last]` of those rows, s.
     pub time_s: [f64; 2],
     /// Wrist position error, m.
     pub position_error_m: Stats,
@@ -218,20 +219,66 @@ impl TrackingRun {
         s
     }
 
-    /// The run's summary.
+    /// Index of the first tracked row: 1 (the first row is the state before any command, the
+    /// plant's initial pose), or 0 for a one-row run.
+    fn first_tracked(&self) -> usize {
+        usize::from(self.time_s.len() > 1)
+    }
+
+    /// The run's summary over its tracked rows (all but the first).
     pub fn summary(&self) -> TrackingSummary {
+        let from = self.first_tracked();
         TrackingSummary {
             run: self.name.clone(),
             file: self.path.display().to_string(),
-            rows: self.time_s.len(),
+            rows: self.time_s.len() - from,
             time_s: [
-                self.time_s.first().copied().unwrap_or(f64::NAN),
+                self.time_s[from],
                 self.time_s.last().copied().unwrap_or(f64::NAN),
             ],
-            position_error_m: Stats::of(&self.position_error_m),
-            orientation_error_rad: Stats::of(&self.orientation_error_rad),
-            girdle_error_rad: Stats::of(&self.girdle_error_rad),
+            position_error_m: Stats::of(&self.position_error_m[from..]),
+            orientation_error_rad: Stats::of(&self.orientation_error_rad[from..]),
+            girdle_error_rad: Stats::of(&self.girdle_error_rad[from..]),
         }
+    }
+}
+
+/// The summaries as a table (mm and mrad, 3 decimals): the terminal's and `tracking.md`.
+pub fn table(summaries: &[TrackingSummary]) -> TextTable {
+    let milli = |x: f64| format!("{:.3}", 1e3 * x);
+    TextTable {
+        caption: "Closed-loop tracking: FK(measured θ) against the wrist target, girdle joints \
+                  against the predicted rhythm"
+            .into(),
+        headers: [
+            "run",
+            "rows",
+            "wrist position max (mm)",
+            "p99 (mm)",
+            "RMS (mm)",
+            "wrist orientation max (mrad)",
+            "p99 (mrad)",
+            "girdle max (mrad)",
+            "p99 (mrad)",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows: summaries
+            .iter()
+            .map(|s| {
+                vec![
+                    s.run.clone(),
+                    s.rows.to_string(),
+                    milli(s.position_error_m.max),
+                    milli(s.position_error_m.p99),
+                    milli(s.position_error_m.rms),
+                    milli(s.orientation_error_rad.max),
+                    milli(s.orientation_error_rad.p99),
+                    milli(s.girdle_error_rad.max),
+                    milli(s.girdle_error_rad.p99),
+                ]
+            })
+            .collect(),
     }
 }
 
@@ -245,7 +292,7 @@ const PALETTE: [Rgb; 6] = [
 ];
 
 /// The tracking-error figure: wrist position error (mm), wrist orientation error (mrad) and
-/// girdle error (mrad) over time, one line per run.
+/// girdle error (mrad) over time, one line per run, its tracked rows (all but the first).
 pub fn figure(runs: &[TrackingRun], name: &str) -> Figure {
     let panel =
         |title: &str, y_label: &str, pick: &dyn Fn(&TrackingRun) -> Vec<f64>| Panel::Lines {
@@ -259,8 +306,8 @@ pub fn figure(runs: &[TrackingRun], name: &str) -> Figure {
                     label: r.name.clone(),
                     color: PALETTE[i % PALETTE.len()],
                     dashed: i >= PALETTE.len(),
-                    x: r.time_s.clone(),
-                    y: pick(r),
+                    x: r.time_s[r.first_tracked()..].to_vec(),
+                    y: pick(r)[r.first_tracked()..].to_vec(),
                 })
                 .collect(),
         };
@@ -340,7 +387,13 @@ mod tests {
         assert!((run.orientation_error_rad[1] - want_r).abs() < 1e-9);
         assert!((run.girdle_error_rad[0] - 0.003).abs() < 1e-12);
         let s = run.summary();
-        assert_eq!(s.rows, 2);
+        assert_eq!(s.rows, 1); // the first row is the initial state
+        assert_eq!(s.time_s, [0.001, 0.001]);
+        let md = table(std::slice::from_ref(&s)).to_markdown();
+        assert!(
+            md.contains("| run | rows |") && md.contains("| run | 1 |"),
+            "{md}"
+        );
         let csv = run.rows_csv();
         assert_eq!(csv.lines().count(), 3);
         assert!(csv.starts_with("time,position_error_m,"), "{csv}");
