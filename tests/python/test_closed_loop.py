@@ -359,8 +359,8 @@ def test_ssp_runner_and_container_give_the_same_trajectories(runs, adl, tmp_path
     shipped files' parameters without the initial pose) that first step changes nothing, and
     the two agree to round-off."""
     params = {k: v for k, v in cl.ssp_parameters(SSP).items() if not k.startswith("plant.theta0_")}
-    ssp = cl.write_ssp(FMU, PLANT_FMU, tmp_path / "freexo_closed_loop.ssp", params)
-    fmu = cl.write_container(ssp, tmp_path / "freexo_closed_loop.fmu")  # the file stem is the container binary's name
+    ssp = cl.write_ssp(FMU, PLANT_FMU, tmp_path / "home.ssp", params)
+    fmu = cl.write_container(ssp, tmp_path / "home.fmu")
     a = runs("ssp_home", master="ssp", stop=PARALLEL_S, system=ssp)
     b = runs("container_home", master="container", stop=PARALLEL_S, system=fmu)
     # a[k] holds the values at t_k + h, one step later than b[k] at t_k (k >= 1; a[0] is the
