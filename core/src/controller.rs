@@ -147,6 +147,20 @@ impl ControllerConfig {
     }
 }
 
+/// Column names of a wrist-target trajectory table, in [`TickInput::target`]'s order: position
+/// `target_px, target_py, target_pz` (m, thorax/base frame), then the unit quaternion
+/// `target_qw, target_qx, target_qy, target_qz`. The FMU's input names and the CSV tables fed to
+/// it (`freexo ik --fmu-inputs`, the ADL trajectory, closed-loop runs) use these.
+pub const TARGET_COLUMNS: [&str; 7] = [
+    "target_px",
+    "target_py",
+    "target_pz",
+    "target_qw",
+    "target_qx",
+    "target_qy",
+    "target_qz",
+];
+
 /// Inputs of one tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TickInput {

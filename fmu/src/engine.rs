@@ -219,15 +219,7 @@ pub fn rows_csv(columns: &[&str], rows: &[[f64; 7]]) -> String {
 /// [`adl_trajectory_rows`] as CSV (`time,target_px,…,target_qz`), the fmpy tests' input.
 pub fn adl_trajectory_csv(duration_s: f64) -> String {
     rows_csv(
-        &[
-            "target_px",
-            "target_py",
-            "target_pz",
-            "target_qw",
-            "target_qx",
-            "target_qy",
-            "target_qz",
-        ],
+        &freexo_core::controller::TARGET_COLUMNS,
         &adl_trajectory_rows(duration_s),
     )
 }

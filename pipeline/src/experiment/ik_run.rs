@@ -154,8 +154,9 @@ pub fn targets(kin: &KinematicModel, trial: &AnglesTrial) -> Targets {
 /// (`simulate_fmu(input=…, step_size=0.001)`) the FMU sees exactly the ticks of the CTPPG path.
 pub fn fmu_inputs_csv(kin: &KinematicModel, trial: &AnglesTrial) -> String {
     let (tg, _, _) = targets(kin, trial);
-    let mut s = String::from(
-        "time,target_px,target_py,target_pz,target_qw,target_qx,target_qy,target_qz\n",
+    let mut s = format!(
+        "time,{}\n",
+        freexo_core::controller::TARGET_COLUMNS.join(",")
     );
     for (t, r) in trial.time_s.iter().zip(&tg) {
         let r = r.unwrap_or([f64::NAN; 7]);

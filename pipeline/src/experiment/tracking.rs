@@ -23,15 +23,7 @@ use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 /// The columns a run must have.
-const TARGET: [&str; 7] = [
-    "target_px",
-    "target_py",
-    "target_pz",
-    "target_qw",
-    "target_qx",
-    "target_qy",
-    "target_qz",
-];
+const TARGET: [&str; 7] = freexo_core::controller::TARGET_COLUMNS;
 const MEASURED: [&str; 7] = [
     "measured_theta_1",
     "measured_theta_2",
