@@ -17,6 +17,8 @@ Output of ``convert INPUT... -o OUT``:
 from __future__ import annotations
 
 import argparse
+import importlib.machinery
+import os
 import sys
 from dataclasses import dataclass
 from typing import Iterator, Optional
@@ -62,6 +64,23 @@ class Summary:
     def exit_code(self) -> int:
         return 1 if self.failed or self.angles_failed else 0
 
+
+
+def check_workers_can_import(cwd: Optional[str] = None) -> None:
+    """Raises :class:`freexo.FreexoError` when the current directory (``cwd``, default
+    ``os.getcwd()``) holds a file that Python would import as ``freexo`` (``freexo.so``,
+    ``freexo.abi3.so``, ``freexo.py``, …). Ray and Spark workers put the driver's current
+    directory first on ``sys.path``, so such a file — typically an unpacked FMU's
+    ``binaries/linux64/freexo.so`` — shadows the package and every task fails with
+    ``dynamic module does not define module export function (PyInit_freexo)``."""
+    cwd = cwd or os.getcwd()
+    for suffix in [*importlib.machinery.all_suffixes()]:
+        path = os.path.join(cwd, "freexo" + suffix)
+        if os.path.isfile(path):
+            raise _native.FreexoError(
+                f"{path}: Ray and Spark workers put the current directory first on sys.path "
+                "and would import this file instead of the freexo package; run from another "
+                "directory")
 
 def markers_fn(opts: Options):
     """``Iterator[RecordBatch(path, content)] → Iterator[RecordBatch]`` of marker rows."""

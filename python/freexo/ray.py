@@ -70,6 +70,7 @@ def convert(inputs: Sequence[str], out: str, opts: Optional[Options] = None) -> 
     """Converts the recordings under ``inputs`` into ``out`` (see :mod:`freexo._engines`) on
     the running Ray cluster (``ray.init`` first); returns how many files converted and
     failed."""
+    _engines.check_workers_can_import()
     import ray.data
 
     opts = opts or Options()

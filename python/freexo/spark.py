@@ -70,6 +70,7 @@ def _schemas():
 def convert(spark, inputs: Sequence[str], out: str, opts: Optional[Options] = None) -> Summary:
     """Converts the recordings under ``inputs`` into ``out`` (see :mod:`freexo._engines`)
     with the given SparkSession; returns how many files converted and failed."""
+    _engines.check_workers_can_import()
     from pyspark import StorageLevel
     from pyspark.sql import functions as F
 

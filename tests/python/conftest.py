@@ -45,6 +45,20 @@ TICK_S = 1e-3
 DURATION_S = 10.0
 
 
+
+@pytest.fixture(autouse=True)
+def same_working_directory():
+    """Fails a test that leaves the process in another directory (and moves it back): Ray and
+    Spark workers put the driver's current directory on sys.path, so a stray cwd (e.g. fmpy's
+    library loading, which chdirs into binaries/linux64, interleaved in threads) makes a later
+    `import freexo` find an unpacked FMU's freexo.so instead of the package."""
+    before = os.getcwd()
+    yield
+    after = os.getcwd()
+    if after != before:
+        os.chdir(before)
+        pytest.fail(f"the test left the working directory at {after} (was {before})")
+
 def run(args):
     r = subprocess.run([str(BIN), *map(str, args)], capture_output=True, text=True)
     assert r.returncode == 0, f"freexo {' '.join(map(str, args))}\n{r.stderr}"

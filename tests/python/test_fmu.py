@@ -521,9 +521,17 @@ def test_instances_in_threads_are_independent(fmu):
     expected = run(ref, fmu, 0, 400)
     ref.freeInstance()
     results = {}
+    # fmpy's FMU2Slave() loads the shared library between os.chdir(binaries/linux64) and a
+    # chdir back (fmpy/fmi1.py): two threads doing it at once can leave the whole process in
+    # binaries/linux64, where a later `import freexo` (Ray and Spark workers put the current
+    # directory on sys.path) finds the FMU's freexo.so. So the library is loaded here; each
+    # thread instantiates, runs and frees its own instance.
+    slaves = [FMU2Slave(guid=fmu.md.guid, unzipDirectory=fmu.unzipped,
+                        modelIdentifier=fmu.identifier, instanceName=f"t{i}") for i in range(4)]
 
     def worker(i):
-        s = f_slave(fmu, f"t{i}")
+        s = slaves[i]
+        s.instantiate()
         start(s)
         results[i] = run(s, fmu, 0, 400)
         s.freeInstance()

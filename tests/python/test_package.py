@@ -137,6 +137,23 @@ def test_bytes_read_like_paths_and_bad_bytes_raise_the_clis_error(real):
     assert issubclass(freexo.MissingMarkerError, freexo.FreexoError)
 
 
+
+def test_engines_refuse_a_directory_whose_freexo_so_would_shadow_the_package(tmp_path,
+                                                                             monkeypatch):
+    """Ray and Spark workers put the current directory first on sys.path: from an unpacked
+    FMU's binaries/linux64 (which holds freexo.so) they would import the FMU's library as
+    `freexo`. Both engines refuse up front, naming the file, and leave no output."""
+    import freexo.ray
+    import freexo.spark
+
+    (tmp_path / "freexo.so").write_bytes(b"\x7fELF")
+    monkeypatch.chdir(tmp_path)
+    for convert in (lambda out: freexo.ray.convert(["x"], out),
+                    lambda out: freexo.spark.convert(None, ["x"], out)):
+        with pytest.raises(freexo.FreexoError, match=r"freexo\.so: Ray and Spark workers"):
+            convert(str(tmp_path / "out"))
+    assert not (tmp_path / "out").exists()
+
 def test_tables_go_to_duckdb_without_pandas():
     duckdb = pytest.importorskip("duckdb")
     t = freexo.read(SESSION2 / "session2_touch_head.c3d")
