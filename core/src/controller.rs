@@ -13,7 +13,19 @@
 //!    erratum 2), through [`MlsSvrModel::predict_girdle_certified`]: the model's certified
 //!    Chebyshev surrogate ([`crate::mlssvr::surrogate`], within 5e-7 rad of the exact
 //!    prediction, checked when the controller is built) inside the training inputs' box, the
-//!    exact allocation-free kernel sum outside it.
+//!    exact allocation-free kernel sum outside it. **Outside the training data** the
+//!    controller does not follow the model's extrapolation but a continuous extension
+//!    ([`RhythmExtension`], a decision beyond the paper and CONVENTIONS, docs/closed-loop.md):
+//!    f exactly inside the support vectors' box; across the azimuths the data never visited
+//!    (the arc that holds the branch cut −3π/4 ≡ 5π/4) a linear blend from the box's upper
+//!    azimuth edge to its lower one, so the target is periodic in φaz; φpo clamped into the
+//!    box; and below the box's smallest φpo a blend towards one azimuth-free target at the
+//!    hanging arm (φpo = 0), so the target is a continuous function of the humerus direction
+//!    on the whole sphere. The model's own extrapolation jumps at the branch cut (φaz is
+//!    wrapped there, the MLS-SVR is not periodic): fed back through the IK, the jump moved the
+//!    arm back across the cut the next tick, and the controller chattered at up to 19 rad/s
+//!    wherever the arm hung near the cut (synthetic ADL trajectory). Inside the box — every
+//!    frame a model was trained on — nothing changes, bit for bit.
 //! 3. **Causal low-pass** of each predicted angle: a Butterworth low-pass of order
 //!    [`ControllerConfig::filter_order`] and cutoff [`ControllerConfig::filter_cutoff_hz`] at
 //!    the tick rate, run sample by sample (erratum 7: the paper's zero-phase 15 Hz filter needs
@@ -39,6 +51,119 @@ use crate::ik::{CtppgParams, CtppgSolver, IkSolution};
 use crate::kinematics::{Data, forward_kinematics};
 use crate::mlssvr::MlsSvrModel;
 use crate::model::{Joints, KinematicModel, N_JOINTS};
+use std::f64::consts::TAU;
+
+/// The girdle target the controller follows, as a function of the humerus angles: the model's
+/// prediction `f` inside the training inputs' box and a continuous extension outside it (module
+/// docs, step 2). Angles in rad; `f` maps [φpo, φaz] → [φed, φpr].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RhythmExtension {
+    /// Lower corner [φpo, φaz] of the training inputs' box (the support vectors'), rad.
+    pub lo_rad: [f64; 2],
+    /// Upper corner [φpo, φaz] of the training inputs' box, rad.
+    pub hi_rad: [f64; 2],
+    /// Target [φed, φpr] at the hanging arm (φpo = 0): the mean over the azimuth circle of the
+    /// extension at the box's smallest φpo, rad.
+    pub pole_rad: [f64; 2],
+}
+
+/// Azimuths averaged for [`RhythmExtension::pole_rad`] (midpoints of equal arcs).
+const POLE_AZIMUTHS: usize = 360;
+
+impl RhythmExtension {
+    /// The extension of `f` for `predictor`'s training inputs' box (its support vectors',
+    /// in input units).
+    ///
+    /// # Errors
+    /// [`Error::ShapeMismatch`] when the predictor is not 2 → 2 or has no support vectors;
+    /// `f`'s errors.
+    pub fn new(predictor: &MlsSvrModel, f: impl Fn([f64; 2]) -> Result<[f64; 2]>) -> Result<Self> {
+        let sv = predictor.support_vectors();
+        if sv.ncols() != 2 || sv.nrows() == 0 {
+            return Err(Error::ShapeMismatch {
+                field: "controller predictor support vectors".into(),
+                expected: "n ≥ 1 rows of [phi_po, phi_az]".into(),
+                found: format!("{}×{}", sv.nrows(), sv.ncols()),
+            });
+        }
+        let bound = |a: usize, pick: fn(f64, f64) -> f64, start: f64| {
+            sv.column(a).iter().fold(start, |m, &v| pick(m, v))
+        };
+        let lo_rad = [
+            bound(0, f64::min, f64::INFINITY),
+            bound(1, f64::min, f64::INFINITY),
+        ];
+        let hi_rad = [
+            bound(0, f64::max, f64::NEG_INFINITY),
+            bound(1, f64::max, f64::NEG_INFINITY),
+        ];
+        let mut r = Self {
+            lo_rad,
+            hi_rad,
+            pole_rad: [0.0; 2],
+        };
+        let mut sum = [0.0; 2];
+        for k in 0..POLE_AZIMUTHS {
+            let az = lo_rad[1] + TAU * (k as f64 + 0.5) / POLE_AZIMUTHS as f64;
+            let y = r.ring(lo_rad[0], az, &f)?;
+            sum[0] += y[0];
+            sum[1] += y[1];
+        }
+        r.pole_rad = sum.map(|v| v / POLE_AZIMUTHS as f64);
+        Ok(r)
+    }
+
+    /// True when `x` = [φpo, φaz] (rad) lies in the training inputs' box, where
+    /// [`eval`](Self::eval) is `f(x)` itself.
+    #[must_use]
+    pub fn contains(&self, x: [f64; 2]) -> bool {
+        (0..2).all(|a| x[a] >= self.lo_rad[a] && x[a] <= self.hi_rad[a])
+    }
+
+    /// The girdle target [φed, φpr] (rad) at humerus angles `x` = [φpo, φaz] (rad; φaz on
+    /// any branch): `f(x)` inside the box; outside, φpo clamped into the box's range, φaz
+    /// outside the box's azimuths blended linearly in angle from `f` at the upper azimuth edge
+    /// to `f` at the lower one across the unvisited arc, and below the box's smallest φpo a
+    /// linear blend (in φpo) towards [`pole_rad`](Self::pole_rad) at φpo = 0. Non-finite
+    /// inputs go to `f` unchanged (which gives NaN).
+    ///
+    /// # Errors
+    /// `f`'s errors.
+    pub fn eval(&self, x: [f64; 2], f: impl Fn([f64; 2]) -> Result<[f64; 2]>) -> Result<[f64; 2]> {
+        if self.contains(x) || !x.iter().all(|v| v.is_finite()) {
+            return f(x);
+        }
+        let po = x[0].clamp(self.lo_rad[0], self.hi_rad[0]);
+        let y = self.ring(po, x[1], &f)?;
+        if x[0] >= self.lo_rad[0] {
+            return Ok(y);
+        }
+        let w = (x[0] / self.lo_rad[0]).max(0.0);
+        Ok([0, 1].map(|t| w * y[t] + (1.0 - w) * self.pole_rad[t]))
+    }
+
+    /// The extension at a φpo inside the box's range, any φaz (rad).
+    fn ring(
+        &self,
+        po: f64,
+        az: f64,
+        f: &impl Fn([f64; 2]) -> Result<[f64; 2]>,
+    ) -> Result<[f64; 2]> {
+        let (lo, hi) = (self.lo_rad[1], self.hi_rad[1]);
+        if az >= lo && az <= hi {
+            return f([po, az]);
+        }
+        let width = hi - lo;
+        let d = (az - lo).rem_euclid(TAU);
+        if d <= width {
+            return f([po, lo + d]);
+        }
+        let arc = TAU - width;
+        let s = ((d - width) / arc).clamp(0.0, 1.0);
+        let (a, b) = (f([po, hi])?, f([po, lo])?);
+        Ok([0, 1].map(|t| (1.0 - s) * a[t] + s * b[t]))
+    }
+}
 
 /// Settings of a [`Controller`] (the FMU's parameters). Build with
 /// [`ControllerConfig::for_model`] and change fields; [`Controller::new`] validates.
@@ -180,7 +305,8 @@ pub struct TickOutput {
     pub solution: IkSolution,
     /// Humerus angles [φpo, φaz] used as the predictor's input, rad.
     pub humerus_rad: [f64; 2],
-    /// Raw MLS-SVR prediction [φed, φpr], rad.
+    /// Unfiltered girdle target [φed, φpr], rad: the MLS-SVR prediction inside its training
+    /// box, its [`RhythmExtension`] outside.
     pub predicted_rad: [f64; 2],
     /// Filtered prediction = the girdle target θ̂ given to the IK, rad.
     pub girdle_target_rad: [f64; 2],
@@ -206,6 +332,7 @@ pub struct Controller {
     data: Data,
     solver: CtppgSolver,
     predictor: MlsSvrModel,
+    rhythm: RhythmExtension,
     filters: Option<[StreamingFilter; 2]>,
     /// Scratch of the same layout as `filters`: a tick filters on it and swaps it in only when
     /// the IK succeeds (so an error leaves the state unchanged; `clone_from` reuses its
@@ -257,6 +384,7 @@ impl Controller {
         let home = home_of(&model);
         // Build (or share) the certified surrogate now, not in the first tick.
         let _ = predictor.girdle_surrogate();
+        let rhythm = RhythmExtension::new(&predictor, |x| predictor.predict_girdle_certified(x))?;
         // `data` always holds FK at `data.q()` (see `tick`).
         let mut data = Data::new(&model);
         forward_kinematics(&model, &mut data, &home);
@@ -265,6 +393,7 @@ impl Controller {
             model,
             solver,
             predictor,
+            rhythm,
             filters_next: filters.clone(),
             filters,
             filters_primed: false,
@@ -293,6 +422,11 @@ impl Controller {
     /// The predictor.
     pub fn predictor(&self) -> &MlsSvrModel {
         &self.predictor
+    }
+
+    /// The girdle target's extension outside the predictor's training box (module docs).
+    pub fn rhythm(&self) -> &RhythmExtension {
+        &self.rhythm
     }
 
     /// The home pose θ (rad): all joints 0, clamped into the limits.
@@ -332,7 +466,10 @@ impl Controller {
                 [h.phi_po_rad, h.phi_az_rad]
             }
         };
-        let predicted_rad = self.predictor.predict_girdle_certified(humerus_rad)?;
+        let predictor = &self.predictor;
+        let predicted_rad = self
+            .rhythm
+            .eval(humerus_rad, |x| predictor.predict_girdle_certified(x))?;
         if predicted_rad.iter().any(|v| !v.is_finite()) {
             return Err(Error::InvalidInput {
                 field: "humerus angles [phi_po, phi_az]".into(),
@@ -553,6 +690,77 @@ mod tests {
             .map(|o| o.solution.orientation_error_rad)
             .fold(0.0, f64::max);
         assert!(worst_ori < 1e-3, "orientation error {worst_ori} rad");
+    }
+
+    #[test]
+    fn rhythm_extension_is_the_model_inside_its_box_and_continuous_on_the_sphere() {
+        use crate::human::angles::wrap_azimuth;
+        use std::f64::consts::PI;
+        let m = small_model();
+        let f = |x: [f64; 2]| -> Result<[f64; 2]> {
+            let mut o = [0.0; 2];
+            m.predict_into(&x, &mut o)?;
+            Ok(o)
+        };
+        let ext = RhythmExtension::new(&m, f).unwrap();
+        let (lo, hi) = (ext.lo_rad, ext.hi_rad);
+        assert!(lo[0] > 0.0 && hi[1] - lo[1] < 2.0 * PI, "{lo:?} {hi:?}");
+        // Inside the box: the model itself, bit for bit.
+        for (u, v) in [(0.0, 0.0), (0.3, 0.7), (1.0, 1.0), (0.5, 0.2)] {
+            let x = [lo[0] + u * (hi[0] - lo[0]), lo[1] + v * (hi[1] - lo[1])];
+            assert_eq!(ext.eval(x, f).unwrap(), f(x).unwrap());
+        }
+        // At the hanging arm: one target whatever the azimuth.
+        for a in [-2.0, 0.0, 1.0, 3.0] {
+            assert_eq!(ext.eval([0.0, a], f).unwrap(), ext.pole_rad);
+        }
+        // Continuous on the sphere: humerus directions along small circles about the pole
+        // (every azimuth, the branch cut included) and along meridians through the pole, in
+        // steps of 1e-4 rad of arc: the target never moves by more than a Lipschitz-sized
+        // step (no jump at the branch cut, the box's edges or the pole).
+        let g = |dir: Vector3<f64>| {
+            let u = dir.normalize();
+            let po = (-u.y).acos();
+            let az = wrap_azimuth(u.x.atan2(u.z));
+            ext.eval([po, az], f).unwrap()
+        };
+        let dir =
+            |po: f64, az: f64| Vector3::new(po.sin() * az.sin(), -po.cos(), po.sin() * az.cos());
+        let step = 1e-4;
+        let mut worst = 0.0f64;
+        let mut sweep = |pts: &mut dyn Iterator<Item = Vector3<f64>>| {
+            let mut prev: Option<[f64; 2]> = None;
+            for d in pts {
+                let y = g(d);
+                if let Some(p) = prev {
+                    worst = worst.max((y[0] - p[0]).abs()).max((y[1] - p[1]).abs());
+                }
+                prev = Some(y);
+            }
+        };
+        for po in [
+            0.05,
+            lo[0] * 0.5,
+            lo[0],
+            0.5 * (lo[0] + hi[0]),
+            hi[0],
+            hi[0] + 0.2,
+        ] {
+            let n = (2.0 * PI * po.sin() / step).ceil() as usize;
+            sweep(&mut (0..=n).map(|k| dir(po, -0.75 * PI + 2.0 * PI * k as f64 / n as f64)));
+        }
+        for az in [-0.75 * PI, 0.0, 0.5 * (lo[1] + hi[1]), 2.0] {
+            let n = (2.0 / step) as usize;
+            // From φpo = 1 on one side of the pole to φpo = 1 on the other.
+            sweep(&mut (0..=n).map(|k| {
+                let t = -1.0 + 2.0 * k as f64 / n as f64;
+                dir(t.abs(), if t < 0.0 { az + PI } else { az })
+            }));
+        }
+        assert!(
+            worst < 1e-3,
+            "largest target change per 1e-4 rad of arc: {worst}"
+        );
     }
 
     #[test]

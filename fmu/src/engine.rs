@@ -228,6 +228,7 @@ pub fn adl_trajectory_csv(duration_s: f64) -> String {
 mod tests {
     use super::*;
     use freexo_core::Butterworth;
+    use freexo_core::controller::RhythmExtension;
     use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 
     const LIMIT_RAD: f64 = 1e-6;
@@ -238,9 +239,16 @@ mod tests {
         o
     }
 
-    /// The FMU's girdle targets (certified surrogate inside its box, then the causal filter)
-    /// against the exact MLS-SVR prediction through the same filter, along 20 s of the ADL
-    /// trajectory: both the raw prediction and the filtered target within 1e-6 rad.
+    /// The controller's girdle target from the exact prediction: the [`RhythmExtension`]
+    /// `ext` (built on exact predictions; the exact prediction inside the training box).
+    fn exact_target(m: &MlsSvrModel, ext: &RhythmExtension, x: [f64; 2]) -> [f64; 2] {
+        ext.eval(x, |x| Ok(exact(m, x))).unwrap()
+    }
+
+    /// The FMU's girdle targets (certified surrogate inside its box, the controller's
+    /// extension outside the training box, then the causal filter) against the exact MLS-SVR
+    /// prediction (and the same extension of it) through the same filter, along 20 s of the
+    /// ADL trajectory: both the raw prediction and the filtered target within 1e-6 rad.
     #[test]
     fn fmu_girdle_targets_stay_within_1e6_rad_of_the_exact_prediction_along_adl() {
         let mut c = default_controller().unwrap();
@@ -249,6 +257,8 @@ mod tests {
         let sur = model
             .girdle_surrogate()
             .expect("shipped model is certified");
+        let ext = RhythmExtension::new(&model, |x| Ok(exact(&model, x))).unwrap();
+        let mut outside = 0;
         let bw = Butterworth::low_pass(cfg.filter_order, cfg.filter_cutoff_hz, 1.0 / cfg.tick_s)
             .unwrap();
         let mut f = [bw.streaming().unwrap(), bw.streaming().unwrap()];
@@ -264,21 +274,23 @@ mod tests {
                 humerus_rad: None,
             };
             let o = c.tick(&input).unwrap();
-            let e = exact(&model, o.humerus_rad);
+            let e = exact_target(&model, &ext, o.humerus_rad);
             if k == 0 {
                 f[0].reset_to(e[0]);
                 f[1].reset_to(e[1]);
             }
             let et = [f[0].step(e[0]), f[1].step(e[1])];
             inside += usize::from(sur.contains(o.humerus_rad));
+            outside += usize::from(!ext.contains(o.humerus_rad));
             for t in 0..2 {
                 worst_pred = worst_pred.max((o.predicted_rad[t] - e[t]).abs());
                 worst_target = worst_target.max((o.girdle_target_rad[t] - et[t]).abs());
             }
         }
         println!(
-            "ADL 20 s: {inside} of {} ticks inside the certified box; max |prediction - exact| \
-             {worst_pred:.2e} rad, max |target - filtered exact| {worst_target:.2e} rad",
+            "ADL 20 s: {inside} of {} ticks inside the certified box, {outside} outside the \
+             training box (extension); max |prediction - exact| {worst_pred:.2e} rad, \
+             max |target - filtered exact| {worst_target:.2e} rad",
             rows.len()
         );
         // The trajectory exercises the surrogate, not only the exact fallback.

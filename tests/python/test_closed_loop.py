@@ -141,7 +141,9 @@ LOOP_S = 10.0  # the clean and the ideal loop: the issue's 10 s at 1 ms
 DEGRADED_S = 5.0  # noise and torque limit (about 4 s wall each)
 PARALLEL_S = 10.0  # SSP runner and container: the 10 s as well
 NOISE = {"plant.noise_std_rad": 5e-3}
-TORQUE = {"plant.torque_limit_n_m": 15.0}
+# Below the clean loop's demand: its largest |torque| after the start-up is 6.8 N·m (joint 1;
+# 5.5 on joint 3), so 5 N·m binds (the test checks that it does).
+TORQUE = {"plant.torque_limit_n_m": 5.0}
 H = cl.STEP_S
 THETA = [f"theta_{i}" for i in J]
 MEASURED = [f"measured_theta_{i}" for i in J]
@@ -294,8 +296,10 @@ def test_tracking_is_bounded_by_the_servo_bandwidth_in_its_linear_regime(runs, a
         print(f"  {n}: linear regime max {err[n][ok].max():.3e} (bound there: max "
               f"{b[ok].max():.3e}, worst ratio {np.max(err[n][ok] / b[ok]):.2f}); whole run max "
               f"{err[n].max():.3e}, p99 {np.percentile(err[n], 99):.3e}")
-    # the bound must speak about a good part of the run, not a few rows
-    assert ok.mean() > 0.3, ok.mean()
+    # the linear regime is the whole run after the start-up (the first two rows and the
+    # servo's settling, 5 time constants): the servo saturates nowhere else
+    start = 2 + int(np.ceil(5 / (z * omega) / H))
+    assert ok[start:].all(), np.flatnonzero(~ok[start:])[:10] + start
     for n, b in bounds.items():
         assert np.all(err[n][ok] <= b[ok]), (n, np.max(err[n][ok] - b[ok]))
 
@@ -331,6 +335,10 @@ def test_noise_and_a_torque_limit_degrade_tracking_without_nan(runs, name, overr
     assert set(np.unique(degraded["controller_status"][1:])) <= {1, 2}
     for n in degraded.dtype.names:
         assert np.all(np.isfinite(degraded[n])), n
+    if name == "torque_limit":
+        limit = overrides["plant.torque_limit_n_m"]
+        torque = np.column_stack([degraded[f"torque_{i}"] for i in J])
+        assert np.any(np.abs(torque) >= limit * (1 - 1e-9)), "the torque limit never binds"
     clean = runs("clean")
     err = tracking(runs, ["clean", name])
     rows = len(degraded)
