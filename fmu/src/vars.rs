@@ -287,8 +287,17 @@ pub fn render_model_description(spec: &Spec) -> String {
     x.push_str("  </ModelVariables>\n");
     x.push_str("  <ModelStructure>\n");
     x.push_str("    <Outputs>\n");
+    // `dependencies=""` (FMI 2.0 §2.2.8): no output depends on an input at the same
+    // communication point. Every model writes its outputs only in a step or when
+    // initialisation ends ([`crate::model::Model`]), so an input set at t reaches an output only
+    // through the next `fmi2DoStep`: a loop through these FMUs is never algebraic, and importers
+    // (Simulink's FMU block, SSP tools) may say so.
     for v in table.iter().filter(|v| v.causality.is_output()) {
-        let _ = writeln!(x, r#"      <Unknown index="{}"/>"#, xml_index(v.vr));
+        let _ = writeln!(
+            x,
+            r#"      <Unknown index="{}" dependencies=""/>"#,
+            xml_index(v.vr)
+        );
     }
     x.push_str("    </Outputs>\n");
     // FMI 2.0 §2.2.8: the initial unknowns of co-simulation are the outputs with

@@ -515,6 +515,44 @@ def test_two_instances_do_not_interfere(fmu):
     b.freeInstance()
 
 
+
+def test_no_output_depends_on_an_input_at_the_same_communication_point(fmu):
+    """Both model descriptions declare dependencies="" on every output (no direct
+    feedthrough, so a loop through the FMUs is not algebraic). That must be true: after some
+    steps, changing every input (Reals by 0.1, Integers by 1, Booleans flipped) changes no
+    output until the next doStep, which does change some."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(Path(fmu.unzipped) / "modelDescription.xml").getroot()
+    unknowns = root.findall("ModelStructure/Outputs/Unknown")
+    assert unknowns and all(u.get("dependencies") == "" for u in unknowns)
+    by_type = {}
+    for v in fmu.md.modelVariables:
+        by_type.setdefault((v.causality, v.type), []).append(v.valueReference)
+    get = {"Real": "getReal", "Integer": "getInteger", "Boolean": "getBoolean"}
+
+    def outputs(s):
+        return {t: list(getattr(s, get[t])(by_type[("output", t)]))
+                for t in get if ("output", t) in by_type}
+
+    s = f_slave(fmu)
+    start(s)
+    for k in range(5):
+        set_inputs(s, fmu, k)
+        s.doStep(k * 0.001, 0.001)
+    before = outputs(s)
+    for t, setter in (("Real", "setReal"), ("Integer", "setInteger"), ("Boolean", "setBoolean")):
+        vrs = by_type.get(("input", t), [])
+        if vrs:
+            now = getattr(s, get[t])(vrs)
+            new = [not v for v in now] if t == "Boolean" else [v + (0.1 if t == "Real" else 1)
+                                                               for v in now]
+            getattr(s, setter)(vrs, new)
+    assert outputs(s) == before
+    s.doStep(5 * 0.001, 0.001)
+    assert outputs(s) != before
+    s.freeInstance()
+
 def test_instances_in_threads_are_independent(fmu):
     ref = f_slave(fmu, "ref")
     start(ref)
