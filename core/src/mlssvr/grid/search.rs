@@ -131,10 +131,15 @@ fn weights(alpha: &DMatrix<f64>, c: f64) -> DMatrix<f64> {
 }
 
 fn sse(pred: &DMatrix<f64>, b: &nalgebra::DVector<f64>, yv: &DMatrix<f64>) -> f64 {
+    sse_at(pred, 0, b, yv)
+}
+
+/// The SSE of the predictions in columns `col..col + m` of `pred` (m = the outputs).
+fn sse_at(pred: &DMatrix<f64>, col: usize, b: &nalgebra::DVector<f64>, yv: &DMatrix<f64>) -> f64 {
     let mut s = 0.0;
     for t in 0..yv.ncols() {
         for i in 0..yv.nrows() {
-            let e = pred[(i, t)] + b[t] - yv[(i, t)];
+            let e = pred[(i, col + t)] + b[t] - yv[(i, t)];
             s += e * e;
         }
     }
@@ -159,27 +164,46 @@ fn evaluate_fold(
     let k_val = kernel::kernel_matrix(p, &xv, &xt);
     let ek = solver::TridiagonalKernel::new(&k_train);
     let y_tilde = ek.project(&yt);
-    let v = ek.times_q(&k_val);
+    let points: Vec<(f64, f64)> = grid
+        .gamma
+        .iter()
+        .flat_map(|&g| grid.lambda.iter().map(move |&l| (g, l)))
+        .collect();
     let mut out = FoldOutcome {
-        sse: Vec::with_capacity(grid.gamma.len() * grid.lambda.len()),
+        sse: vec![0.0; points.len()],
         fallbacks: 0,
         max_condition: 0.0,
     };
-    for &gamma in &grid.gamma {
-        for &lambda in &grid.lambda {
-            let c = m as f64 / lambda;
-            let sol = ek.solve(&y_tilde, gamma, lambda);
-            out.max_condition = out.max_condition.max(sol.condition);
-            let e = if sol.reliable {
-                sse(&(&v * weights(&sol.alpha_tilde, c)), &sol.b, &yv)
-            } else {
-                out.fallbacks += 1;
-                match solver::solve_cholesky(&k_train, &yt, gamma, lambda) {
-                    Ok(s) => sse(&(&k_val * weights(&s.alpha, c)), &s.b, &yv),
-                    Err(_) => f64::INFINITY,
-                }
+    // The reliable points' weights in the tridiagonal basis side by side (m columns each):
+    // their validation predictions are K_val·(Q·W̃) (weights are linear in α, so
+    // Q·weights(α̃) = weights(Q·α̃)), one back-transform and one matrix product for all points
+    // instead of one small product per point. (K_val·Q formed first would cost 2·n_val·n² for
+    // the back-transform, against 2·(m·points)·n² here: 3× less at the 1210-point grid's
+    // 800 validation rows, 13× less for its reverse fold.)
+    let mut w_all = DMatrix::<f64>::zeros(fold.train.len(), m * points.len());
+    let mut b_all = Vec::with_capacity(points.len());
+    for (k, &(gamma, lambda)) in points.iter().enumerate() {
+        let c = m as f64 / lambda;
+        let sol = ek.solve(&y_tilde, gamma, lambda);
+        out.max_condition = out.max_condition.max(sol.condition);
+        if sol.reliable {
+            w_all
+                .columns_mut(k * m, m)
+                .copy_from(&weights(&sol.alpha_tilde, c));
+            b_all.push(Some(sol.b));
+        } else {
+            out.fallbacks += 1;
+            out.sse[k] = match solver::solve_cholesky(&k_train, &yt, gamma, lambda) {
+                Ok(s) => sse(&(&k_val * weights(&s.alpha, c)), &s.b, &yv),
+                Err(_) => f64::INFINITY,
             };
-            out.sse.push(e);
+            b_all.push(None);
+        }
+    }
+    let pred_all = solver::matmul(&k_val, &ek.q_times(&w_all));
+    for (k, b) in b_all.iter().enumerate() {
+        if let Some(b) = b {
+            out.sse[k] = sse_at(&pred_all, k * m, b, &yv);
         }
     }
     out

@@ -27,6 +27,12 @@ fn view(m: &DMatrix<f64>) -> MatRef<'_, f64> {
     MatRef::from_column_major_slice(m.as_slice(), m.nrows(), m.ncols())
 }
 
+/// `a·b` through faer's blocked, multi-threaded matrix product (nalgebra's is neither: in the
+/// grid search it was 16 % of the demo's training time as 121 small products per fold).
+pub(crate) fn matmul(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    to_dmatrix((view(a) * view(b)).as_ref())
+}
+
 /// A nalgebra copy of a faer matrix.
 fn to_dmatrix(m: MatRef<'_, f64>) -> DMatrix<f64> {
     DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
@@ -358,23 +364,24 @@ impl TridiagonalKernel {
         to_dmatrix(out.as_ref())
     }
 
-    /// A·Q for A r×n (e.g. the validation kernel K_val, so that `K_val·α = (A·Q)·(Qᵀα)`).
-    pub fn times_q(&self, a: &DMatrix<f64>) -> DMatrix<f64> {
-        let n = a.ncols();
-        let mut out = view(a).to_owned();
+    /// Q·Ỹ for Ỹ n×m (back from the tridiagonal basis: α = Q·α̃).
+    pub fn q_times(&self, yt: &DMatrix<f64>) -> DMatrix<f64> {
+        let n = yt.nrows();
+        let mut out = view(yt).to_owned();
         if n > 1 {
             let par = faer::get_global_parallelism();
-            let mut mem =
-                MemBuffer::new(
-                    householder::apply_block_householder_sequence_on_the_right_in_place_scratch::<
-                        f64,
-                    >(n - 1, self.factors.nrows(), a.nrows()),
-                );
-            householder::apply_block_householder_sequence_on_the_right_in_place_with_conj(
+            let mut mem = MemBuffer::new(
+                householder::apply_block_householder_sequence_on_the_left_in_place_scratch::<f64>(
+                    n - 1,
+                    self.factors.nrows(),
+                    yt.ncols(),
+                ),
+            );
+            householder::apply_block_householder_sequence_on_the_left_in_place_with_conj(
                 self.reflectors.submatrix(1, 0, n - 1, n - 1),
                 self.factors.as_ref(),
                 Conj::No,
-                out.as_mut().subcols_mut(1, n - 1),
+                out.as_mut().subrows_mut(1, n - 1),
                 par,
                 MemStack::new(&mut mem),
             );
