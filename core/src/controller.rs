@@ -50,6 +50,7 @@ use crate::human::angles::humerus_angles;
 use crate::ik::{CtppgParams, CtppgSolver, IkSolution};
 use crate::kinematics::{Data, forward_kinematics};
 use crate::mlssvr::MlsSvrModel;
+use crate::mlssvr::surrogate::support_box;
 use crate::model::{Joints, KinematicModel, N_JOINTS};
 use std::f64::consts::TAU;
 
@@ -79,24 +80,13 @@ impl RhythmExtension {
     /// `f`'s errors.
     pub fn new(predictor: &MlsSvrModel, f: impl Fn([f64; 2]) -> Result<[f64; 2]>) -> Result<Self> {
         let sv = predictor.support_vectors();
-        if sv.ncols() != 2 || sv.nrows() == 0 {
+        let Some((lo_rad, hi_rad)) = support_box(predictor) else {
             return Err(Error::ShapeMismatch {
                 field: "controller predictor support vectors".into(),
                 expected: "n ≥ 1 rows of [phi_po, phi_az]".into(),
                 found: format!("{}×{}", sv.nrows(), sv.ncols()),
             });
-        }
-        let bound = |a: usize, pick: fn(f64, f64) -> f64, start: f64| {
-            sv.column(a).iter().fold(start, |m, &v| pick(m, v))
         };
-        let lo_rad = [
-            bound(0, f64::min, f64::INFINITY),
-            bound(1, f64::min, f64::INFINITY),
-        ];
-        let hi_rad = [
-            bound(0, f64::max, f64::NEG_INFINITY),
-            bound(1, f64::max, f64::NEG_INFINITY),
-        ];
         let mut r = Self {
             lo_rad,
             hi_rad,

@@ -74,7 +74,7 @@ def check_workers_can_import(cwd: Optional[str] = None) -> None:
     ``binaries/linux64/freexo.so`` — shadows the package and every task fails with
     ``dynamic module does not define module export function (PyInit_freexo)``."""
     cwd = cwd or os.getcwd()
-    for suffix in [*importlib.machinery.all_suffixes()]:
+    for suffix in importlib.machinery.all_suffixes():
         path = os.path.join(cwd, "freexo" + suffix)
         if os.path.isfile(path):
             raise _native.FreexoError(

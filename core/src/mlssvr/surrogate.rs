@@ -168,27 +168,39 @@ fn exact(model: &MlsSvrModel, x: [f64; 2]) -> [f64; 2] {
     out
 }
 
+/// The bounding box `(lo, hi)` of a 2-input model's support vectors (input units; rad for the
+/// girdle predictor's [φpo, φaz]); `None` when the model has not 2 inputs or no support vectors.
+#[must_use]
+pub fn support_box(model: &MlsSvrModel) -> Option<([f64; 2], [f64; 2])> {
+    let sv = model.support_vectors();
+    if sv.ncols() != 2 || sv.nrows() == 0 {
+        return None;
+    }
+    let mut lo = [f64::INFINITY; 2];
+    let mut hi = [f64::NEG_INFINITY; 2];
+    for a in 0..2 {
+        for &v in sv.column(a).iter() {
+            lo[a] = lo[a].min(v);
+            hi[a] = hi[a].max(v);
+        }
+    }
+    Some((lo, hi))
+}
+
 impl CertifiedSurrogate {
     /// The box [`build`](Self::build) certifies for `model` under `settings`: the settings'
-    /// `domain`, else the support vectors' bounding box widened by the margin (input units).
+    /// `domain`, else the support vectors' bounding box ([`support_box`]) widened by the margin
+    /// (input units).
     #[must_use]
     pub fn domain(model: &MlsSvrModel, settings: &SurrogateSettings) -> ([f64; 2], [f64; 2]) {
         if let Some(d) = settings.domain {
             return d;
         }
-        let sv = model.support_vectors();
-        let mut lo = [0.0; 2];
-        let mut hi = [0.0; 2];
+        let (mut lo, mut hi) = support_box(model).unwrap_or(([0.0; 2], [0.0; 2]));
         for a in 0..2 {
-            let col = sv.column(a);
-            let (mn, mx) = col
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(mn, mx), &v| {
-                    (mn.min(v), mx.max(v))
-                });
-            let pad = (settings.margin * (mx - mn)).max(settings.min_pad);
-            lo[a] = mn - pad;
-            hi[a] = mx + pad;
+            let pad = (settings.margin * (hi[a] - lo[a])).max(settings.min_pad);
+            lo[a] -= pad;
+            hi[a] += pad;
         }
         (lo, hi)
     }

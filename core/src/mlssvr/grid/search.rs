@@ -130,10 +130,6 @@ fn weights(alpha: &DMatrix<f64>, c: f64) -> DMatrix<f64> {
     w
 }
 
-fn sse(pred: &DMatrix<f64>, b: &nalgebra::DVector<f64>, yv: &DMatrix<f64>) -> f64 {
-    sse_at(pred, 0, b, yv)
-}
-
 /// The SSE of the predictions in columns `col..col + m` of `pred` (m = the outputs).
 fn sse_at(pred: &DMatrix<f64>, col: usize, b: &nalgebra::DVector<f64>, yv: &DMatrix<f64>) -> f64 {
     let mut s = 0.0;
@@ -194,7 +190,7 @@ fn evaluate_fold(
         } else {
             out.fallbacks += 1;
             out.sse[k] = match solver::solve_cholesky(&k_train, &yt, gamma, lambda) {
-                Ok(s) => sse(&(&k_val * weights(&s.alpha, c)), &s.b, &yv),
+                Ok(s) => sse_at(&(&k_val * weights(&s.alpha, c)), 0, &s.b, &yv),
                 Err(_) => f64::INFINITY,
             };
             b_all.push(None);
@@ -402,7 +398,7 @@ impl GridSearch {
                     let k = kernel::kernel_matrix(p, &xt, &xt);
                     let s = solver::solve_dense(&k, &yt, gamma, lambda)?;
                     let kv = kernel::kernel_matrix(p, &xv, &xt);
-                    total += sse(&(&kv * weights(&s.alpha, m as f64 / lambda)), &s.b, &yv);
+                    total += sse_at(&(&kv * weights(&s.alpha, m as f64 / lambda)), 0, &s.b, &yv);
                 }
                 Ok(total / (n_val * m) as f64)
             })
