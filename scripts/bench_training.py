@@ -175,10 +175,20 @@ def main():
     folds = [(idx[idx < 3200], idx[idx >= 3200]), (idx[idx >= 3200], idx[idx < 3200])]
     t_grid, sse = timed(lambda: grid_eigen(x, y, folds))
     g = fx["grid_4000"]
-    best_np = sse.min() / (4000 * 2)
+    mse_np = sse.reshape(-1) / (4000 * 2)  # (γ, λ, p) order, as freexo's points
+    best_np = mse_np.min()
+    rel = np.abs(np.array(g["mse"]) - mse_np) / mse_np
+    # The core tests' agreement rule: 1e-8 where ε·cond ≤ 1e-7, cond = ((m + m/λ)·n + 1/γ)·γ.
+    cond = np.array([((2 + 2 / lam) * 4000 + 1 / gam) * gam
+                     for gam in GAMMAS for lam in LAMBDAS for _ in PS])
+    well = np.finfo(float).eps * cond <= 1e-7
+    tol = np.where(well, 1e-8, 100 * np.finfo(float).eps * cond)
     print(f"{'grid n=4000, 1210 points, 2 folds: numpy eigh':<44} {g['seconds']:9.2f} {t_grid:9.2f} "
-          f"{g['seconds'] / t_grid:6.2f}x   (best MSE {g['best_mse']:.4e} vs {best_np:.4e}; "
-          f"{g['fallbacks']} Cholesky fallbacks)")
+          f"{g['seconds'] / t_grid:6.2f}x   (best MSE {g['best_mse']:.4e} vs {best_np:.4e}, same point "
+          f"{int(np.argmin(g['mse'])) == int(np.argmin(mse_np))}; per-point MSE vs numpy: max rel "
+          f"{rel[well].max():.1e} on the {well.sum()} well-conditioned points, {rel.max():.1e} on all, "
+          f"at most {(rel / tol).max():.2f} of the core tests' tolerance; "
+          f"{g['low_rank']} of 20 kernels low-rank; {g['fallbacks']} Cholesky fallbacks)")
     t_demo, grid_line = demo_grid(work)
     print(f"{'demo full grid (2000-sample cap, freexo train)':<44} {t_demo:9.2f} {'':>9} {'':>7}   ({grid_line})")
 

@@ -163,13 +163,19 @@ fn script(dir: &std::path::Path) {
     let gs = GridSearch::new().grid(Grid::toolbox());
     let (t_grid, res) = secs(|| gs.run_matrix(&x, &y, Some(&groups), &|_, _| {}).unwrap());
     let json = format!(
-        "{{\"threads\": {}, \"fit\": {{{}}}, \"decompositions\": {{{}}}, \"grid_4000\": {{\"seconds\": {t_grid}, \"points\": {}, \"fallbacks\": {}, \"best_mse\": {:e}}}}}\n",
+        "{{\"threads\": {}, \"fit\": {{{}}}, \"decompositions\": {{{}}}, \"grid_4000\": {{\"seconds\": {t_grid}, \"points\": {}, \"fallbacks\": {}, \"low_rank\": {}, \"best_mse\": {:e}, \"mse\": [{}]}}}}\n",
         rayon::current_num_threads(),
         fits.join(", "),
         decompositions.join(", "),
         res.points.len(),
         res.n_cholesky_fallbacks,
-        res.best_mse
+        res.n_low_rank,
+        res.best_mse,
+        res.points
+            .iter()
+            .map(|pt| format!("{:e}", pt.mse))
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     std::fs::write(dir.join("freexo.json"), json).expect("write freexo.json");
 }

@@ -107,6 +107,24 @@ fn exp_fast_matches_std_exp_to_1e15_relative() {
     assert!(exp_fast(-1e6) > 0.0 && exp_fast(-1e6) < 1e-300);
 }
 
+/// The kernel matrix (filled column by column) holds exactly `rbf`'s numbers, bit for bit.
+#[test]
+fn kernel_matrix_is_rbf_bit_for_bit() {
+    let a = DMatrix::from_fn(7, 3, |i, j| ((i * 3 + j) as f64 * 0.37).sin());
+    let b = DMatrix::from_fn(5, 3, |i, j| ((i * 5 + j) as f64 * 0.91).cos());
+    let k = freexo_core::mlssvr::kernel::kernel_matrix(0.8, &a, &b);
+    for i in 0..7 {
+        for j in 0..5 {
+            let (ai, bj): (Vec<f64>, Vec<f64>) = (
+                a.row(i).iter().copied().collect(),
+                b.row(j).iter().copied().collect(),
+            );
+            let r = freexo_core::mlssvr::kernel::rbf(0.8, &ai, &bj);
+            assert_eq!(k[(i, j)].to_bits(), r.to_bits(), "({i}, {j})");
+        }
+    }
+}
+
 /// The structured routes (Cholesky, eigen) reproduce the literal dense toolbox solve.
 #[test]
 fn structured_routes_match_literal_dense_solve() {
@@ -318,8 +336,9 @@ fn persistence_keeps_metadata_and_rejects_bad_documents() {
     ));
 }
 
-/// The structured grid search (one eigendecomposition per (fold, p)) gives the same CV MSE as
-/// the literal per-point dense solves, for both fold schemes, and picks the first strict minimum.
+/// The structured grid search (one low-rank preconditioner or tridiagonal reduction per
+/// (fold, p)) gives the same CV MSE as the literal per-point dense solves, for every fold
+/// scheme, and picks the first strict minimum.
 #[test]
 fn grid_cv_matches_literal_and_picks_first_strict_minimum() {
     let d = small_data(3, 25, 9);
@@ -344,6 +363,13 @@ fn grid_cv_matches_literal_and_picks_first_strict_minimum() {
             })
             .unwrap();
         assert_eq!(calls.into_inner(), grid.p.len() * res.n_folds);
+        // Both grid routes run here (the smooth kernel's rank is below a quarter of the rows,
+        // the sharp ones' is not), and both must match the literal solves.
+        assert!(
+            res.n_low_rank > 0 && res.n_low_rank < grid.p.len() * res.n_folds,
+            "{scheme}: {} low-rank kernels",
+            res.n_low_rank
+        );
         assert_eq!(res.points.len(), grid.len());
         let pts: Vec<(f64, f64, f64)> = res
             .points

@@ -1,14 +1,17 @@
 //! Hyper-parameter grid search with cross-validation (toolbox `GridMLSSVR` semantics, plus
 //! time-respecting folds as the default; CONVENTIONS "Tables, frames and scores").
 //!
-//! Cost: one orthogonal reduction of the training kernel per (fold, p), `K = Q·T·Qᵀ` with T
-//! tridiagonal (the first stage of the eigendecomposition `K = QΛQᵀ`; it diagonalises every
-//! system `σ₁K + σ₀I` just as well, into tridiagonal systems solved in O(n), and costs about
-//! half as much: no eigenvectors), on faer, reused for every (γ, λ); the p values run in
-//! parallel (rayon), and so do faer's blocked kernels inside each. The search is in the
-//! `training` feature (see [`GridSearch`]); the result types are always there. Points
-//! whose system is too ill-conditioned (`condition·ε ≥ RELIABLE_LIMIT`, condition from a
-//! Gershgorin bound) or whose tridiagonal factorisation fails are re-solved on the dense-basis
+//! Cost per (fold, p): the training kernel is numerically low-rank on the toolbox grid (rank
+//! 14–571 at 3200 rows), so it gets one O(n·r²) pivoted Cholesky, the preconditioner of an
+//! iterative refinement against the exact kernel that solves the two shifted systems of every
+//! (γ, λ) in one batch, one faer matrix product per sweep (`solver::LowRankKernel`). A kernel
+//! of rank above a quarter of its rows is reduced once instead, `K = Q·T·Qᵀ` with T tridiagonal
+//! (the first stage of an eigendecomposition; it turns every system `σ₁K + σ₀I` into a
+//! tridiagonal one solved in O(n)), on faer. The p values run in parallel (rayon), and so do
+//! faer's blocked kernels inside each. The search is in the `training` feature (see
+//! [`GridSearch`]); the result types are always there. Points whose system is too
+//! ill-conditioned (`condition·ε ≥ RELIABLE_LIMIT`), whose refinement does not reach a direct
+//! solve's accuracy or whose tridiagonal factorisation fails are re-solved on the dense-basis
 //! Cholesky route and counted in [`GridSearchResult::n_cholesky_fallbacks`].
 
 use serde::{Deserialize, Serialize};
@@ -149,9 +152,12 @@ pub struct GridSearchResult {
     pub scheme: FoldScheme,
     /// Number of folds actually used.
     pub n_folds: usize,
-    /// Points × folds re-solved on the Cholesky route because the eigen route was
-    /// ill-conditioned.
+    /// Points × folds re-solved on the Cholesky route because the grid's route (low-rank or
+    /// tridiagonal) was ill-conditioned or did not converge.
     pub n_cholesky_fallbacks: usize,
+    /// (fold, p) kernels solved on the low-rank route (the rest on the tridiagonal route).
+    #[serde(default)]
+    pub n_low_rank: usize,
     /// Largest condition estimate of H met in the search.
     pub max_condition: f64,
 }

@@ -68,11 +68,24 @@ pub fn rbf(p: f64, x: &[f64], z: &[f64]) -> f64 {
     exp_fast(-p * d2)
 }
 
-/// Kernel matrix `K[i, j] = rbf(p, a_i, b_j)` for row sets `a` (n_a×d) and `b` (n_b×d).
+/// Kernel matrix `K[i, j] = rbf(p, a_i, b_j)` for row sets `a` (n_a×d) and `b` (n_b×d): the
+/// same numbers as [`rbf`] (same summation order), filled column by column so the loops
+/// vectorise.
 #[must_use]
 pub fn kernel_matrix(p: f64, a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
     debug_assert_eq!(a.ncols(), b.ncols());
-    let ra: Vec<Vec<f64>> = a.row_iter().map(|r| r.iter().copied().collect()).collect();
-    let rb: Vec<Vec<f64>> = b.row_iter().map(|r| r.iter().copied().collect()).collect();
-    DMatrix::from_fn(a.nrows(), b.nrows(), |i, j| rbf(p, &ra[i], &rb[j]))
+    let mut k = DMatrix::<f64>::zeros(a.nrows(), b.nrows());
+    for (j, mut col) in k.column_iter_mut().enumerate() {
+        for dim in 0..a.ncols() {
+            let bj = b[(j, dim)];
+            for (v, x) in col.iter_mut().zip(a.column(dim).iter()) {
+                let t = x - bj;
+                *v += t * t;
+            }
+        }
+        for v in col.iter_mut() {
+            *v = exp_fast(-p * *v);
+        }
+    }
+    k
 }

@@ -22,7 +22,9 @@ mod routes;
 #[cfg(feature = "training")]
 pub use routes::RELIABLE_LIMIT;
 #[cfg(feature = "training")]
-pub(crate) use routes::{TridiagonalKernel, matmul, solve_cholesky, solve_dense, solve_eigen};
+pub(crate) use routes::{
+    LowRankKernel, TridiagonalKernel, matmul, solve_cholesky, solve_dense, solve_eigen,
+};
 
 /// Which route solved the MLS-SVR system.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -147,9 +147,14 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         );
     }
     if let Some(g) = &out.search {
+        let mut ps: Vec<f64> = g.points.iter().map(|pt| pt.p).collect();
+        ps.sort_by(f64::total_cmp);
+        ps.dedup();
         println!(
-            "grid search: {} folds, {} of {} (point, fold) solves redone on the Cholesky route (ill-conditioned), largest condition estimate {:.1e}",
+            "grid search: {} folds, {} of {} (fold, p) kernels on the low-rank route, {} of {} (point, fold) solves redone on the Cholesky route (ill-conditioned), largest condition estimate {:.1e}",
             g.n_folds,
+            g.n_low_rank,
+            g.n_folds * ps.len(),
             g.n_cholesky_fallbacks,
             g.points.len() * g.n_folds,
             g.max_condition

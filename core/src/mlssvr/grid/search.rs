@@ -1,9 +1,10 @@
-//! The search itself (training builds only): folds, one tridiagonal reduction per (fold, p),
-//! every (γ, λ) in its basis, the Cholesky fallback, and the literal route for tests.
+//! The search itself (training builds only): folds, one low-rank preconditioner (or tridiagonal
+//! reduction) per (fold, p), every (γ, λ) refined against it (or solved in its basis), the
+//! Cholesky fallback, and the literal route for tests.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -114,11 +115,22 @@ impl FoldScheme {
     }
 }
 
+/// The low-rank route is tried first when the training kernel's numerical rank is at most
+/// 1/`LOW_RANK_FRACTION` of its rows (beyond that its O(n·r²) pivoted Cholesky and
+/// refinement cost about what the tridiagonal reduction does).
+const LOW_RANK_FRACTION: usize = 4;
+
+/// One grid point's (α, b) — in the tridiagonal basis on that route — or None (to be re-solved
+/// on the Cholesky route), with H's condition bound.
+type Solved = (Option<(DMatrix<f64>, DVector<f64>)>, f64);
+
 /// Validation SSE of one fold for every (γ, λ) at one p, row-major over (γ, λ).
 struct FoldOutcome {
     sse: Vec<f64>,
     fallbacks: usize,
     max_condition: f64,
+    /// (fold, p) kernels solved on the low-rank route.
+    low_rank: usize,
 }
 
 fn weights(alpha: &DMatrix<f64>, c: f64) -> DMatrix<f64> {
@@ -158,8 +170,6 @@ fn evaluate_fold(
     let m = y.ncols();
     let k_train = kernel::kernel_matrix(p, &xt, &xt);
     let k_val = kernel::kernel_matrix(p, &xv, &xt);
-    let ek = solver::TridiagonalKernel::new(&k_train);
-    let y_tilde = ek.project(&yt);
     let points: Vec<(f64, f64)> = grid
         .gamma
         .iter()
@@ -169,34 +179,67 @@ fn evaluate_fold(
         sse: vec![0.0; points.len()],
         fallbacks: 0,
         max_condition: 0.0,
+        low_rank: 0,
     };
-    // The reliable points' weights in the tridiagonal basis side by side (m columns each):
-    // their validation predictions are K_val·(Q·W̃) (weights are linear in α, so
-    // Q·weights(α̃) = weights(Q·α̃)), one back-transform and one matrix product for all points
-    // instead of one small product per point. (K_val·Q formed first would cost 2·n_val·n² for
-    // the back-transform, against 2·(m·points)·n² here: 3× less at the 1210-point grid's
-    // 800 validation rows, 13× less for its reverse fold.)
+    // The reliable points' weights side by side (m columns each): their validation
+    // predictions are one matrix product K_val·W for all points instead of one small product
+    // per point. On the tridiagonal route the weights are in its basis, W = Q·W̃ (weights are
+    // linear in α, so Q·weights(α̃) = weights(Q·α̃)): one back-transform for all points. (K_val·Q
+    // formed first would cost 2·n_val·n² for the back-transform, against 2·(m·points)·n² here:
+    // 3× less at the 1210-point grid's 800 validation rows, 13× less for its reverse fold.)
     let mut w_all = DMatrix::<f64>::zeros(fold.train.len(), m * points.len());
     let mut b_all = Vec::with_capacity(points.len());
-    for (k, &(gamma, lambda)) in points.iter().enumerate() {
-        let c = m as f64 / lambda;
-        let sol = ek.solve(&y_tilde, gamma, lambda);
-        out.max_condition = out.max_condition.max(sol.condition);
-        if sol.reliable {
+    let fallback = |k: usize, gamma: f64, lambda: f64, out: &mut FoldOutcome| {
+        out.fallbacks += 1;
+        out.sse[k] = match solver::solve_cholesky(&k_train, &yt, gamma, lambda) {
+            Ok(s) => sse_at(
+                &(&k_val * weights(&s.alpha, m as f64 / lambda)),
+                0,
+                &s.b,
+                &yv,
+            ),
+            Err(_) => f64::INFINITY,
+        };
+    };
+    let max_rank = fold.train.len() / LOW_RANK_FRACTION;
+    let (solved, tridiagonal): (Vec<Solved>, _) =
+        if let Some(lr) = solver::LowRankKernel::new(&k_train, max_rank) {
+            out.low_rank = 1;
+            let sols = lr.solve_points(&k_train, &yt, &points);
+            let solved = sols
+                .into_iter()
+                .map(|s| (s.solution.map(|s| (s.alpha, s.b)), s.condition))
+                .collect();
+            (solved, None)
+        } else {
+            let ek = solver::TridiagonalKernel::new(&k_train);
+            let y_tilde = ek.project(&yt);
+            let solved = points
+                .iter()
+                .map(|&(gamma, lambda)| {
+                    let s = ek.solve(&y_tilde, gamma, lambda);
+                    (s.reliable.then_some((s.alpha_tilde, s.b)), s.condition)
+                })
+                .collect();
+            (solved, Some(ek))
+        };
+    for (k, ((sol, condition), &(gamma, lambda))) in solved.into_iter().zip(&points).enumerate() {
+        out.max_condition = out.max_condition.max(condition);
+        if let Some((alpha, b)) = sol {
             w_all
                 .columns_mut(k * m, m)
-                .copy_from(&weights(&sol.alpha_tilde, c));
-            b_all.push(Some(sol.b));
+                .copy_from(&weights(&alpha, m as f64 / lambda));
+            b_all.push(Some(b));
         } else {
-            out.fallbacks += 1;
-            out.sse[k] = match solver::solve_cholesky(&k_train, &yt, gamma, lambda) {
-                Ok(s) => sse_at(&(&k_val * weights(&s.alpha, c)), 0, &s.b, &yv),
-                Err(_) => f64::INFINITY,
-            };
+            fallback(k, gamma, lambda, &mut out);
             b_all.push(None);
         }
     }
-    let pred_all = solver::matmul(&k_val, &ek.q_times(&w_all));
+    let w_all = match tridiagonal {
+        Some(ek) => ek.q_times(&w_all),
+        None => w_all,
+    };
+    let pred_all = solver::matmul(&k_val, &w_all);
     for (k, b) in b_all.iter().enumerate() {
         if let Some(b) = b {
             out.sse[k] = sse_at(&pred_all, k * m, b, &yv);
@@ -288,6 +331,7 @@ impl GridSearch {
                     sse: vec![0.0; grid.gamma.len() * grid.lambda.len()],
                     fallbacks: 0,
                     max_condition: 0.0,
+                    low_rank: 0,
                 };
                 for fold in &folds {
                     let o = evaluate_fold(&grid, p, &x, y, fold);
@@ -295,6 +339,7 @@ impl GridSearch {
                         *a += e;
                     }
                     acc.fallbacks += o.fallbacks;
+                    acc.low_rank += o.low_rank;
                     acc.max_condition = acc.max_condition.max(o.max_condition);
                     progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
                 }
@@ -338,6 +383,7 @@ impl GridSearch {
             scheme: self.scheme.clone(),
             n_folds: folds.len(),
             n_cholesky_fallbacks: per_p.iter().map(|o| o.fallbacks).sum(),
+            n_low_rank: per_p.iter().map(|o| o.low_rank).sum(),
             max_condition: per_p.iter().map(|o| o.max_condition).fold(0.0, f64::max),
         })
     }

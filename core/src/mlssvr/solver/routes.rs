@@ -1,6 +1,7 @@
 //! The solver routes on faer: blocked, vectorised Cholesky, triangular solves, tridiagonal and
-//! eigen reductions and matrix products, parallel on rayon's pool (faer's global parallelism;
-//! `RAYON_NUM_THREADS` sets the thread count). Inputs and outputs stay nalgebra matrices
+//! eigen reductions, the grid's low-rank preconditioner and refinement, and matrix products,
+//! parallel on rayon's pool (faer's global parallelism; `RAYON_NUM_THREADS` sets the thread
+//! count). Inputs and outputs stay nalgebra matrices
 //! (column-major, viewed by faer without a copy); only the n×n work runs in faer.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -49,14 +50,21 @@ fn coefficients(m: usize, gamma: f64, lambda: f64) -> (f64, f64) {
     (m as f64 / lambda, 1.0 / gamma)
 }
 
-/// The upper bound `((m + c)·‖K‖∞ + g)/g` on the condition number of H. K is symmetric, so
-/// ‖K‖∞ (largest row sum) is the largest column sum, read down the contiguous columns.
-fn condition_bound(k: &DMatrix<f64>, m: usize, c: f64, g: f64) -> f64 {
-    let norm_inf = k
-        .column_iter()
+/// ‖K‖∞ (largest row sum); K is symmetric, so read down the contiguous columns.
+fn norm_inf(k: &DMatrix<f64>) -> f64 {
+    k.column_iter()
         .map(|col| col.iter().map(|v| v.abs()).sum::<f64>())
-        .fold(0.0, f64::max);
+        .fold(0.0, f64::max)
+}
+
+/// The upper bound `((m + c)·‖K‖∞ + g)/g` on the condition number of H, from ‖K‖∞.
+fn condition_from_norm(norm_inf: f64, m: usize, c: f64, g: f64) -> f64 {
     ((m as f64 + c) * norm_inf + g) / g
+}
+
+/// [`condition_from_norm`] of K.
+fn condition_bound(k: &DMatrix<f64>, m: usize, c: f64, g: f64) -> f64 {
+    condition_from_norm(norm_inf(k), m, c, g)
 }
 
 /// `b = S⁻¹·q`, `α = ν − η·b` from the solved right-hand sides (all as n×m block matrices;
@@ -181,8 +189,8 @@ pub(crate) fn solve_eigen(
     })
 }
 
-/// Limit on `condition · ε` (condition ≳ 4.5e13) above which a grid point's solution in the
-/// tridiagonal basis is redone on the Cholesky route.
+/// Limit on `condition · ε` (condition ≳ 4.5e13) above which a grid point's solution (low-rank
+/// or tridiagonal route) is redone on the Cholesky route.
 pub const RELIABLE_LIMIT: f64 = 1e-2;
 
 /// `K = Q·diag(λ)·Qᵀ` with the eigenvalues clipped at 0 (K is positive semi-definite), plus
@@ -492,5 +500,304 @@ impl TridiagonalKernel {
             condition,
             reliable,
         }
+    }
+}
+
+/// Largest pivot left when the pivoted Cholesky of K stops, relative to K's largest diagonal.
+const PIVOT_TOLERANCE: f64 = 4.0 * f64::EPSILON;
+
+/// Most refinement sweeps per system before its last correction decides.
+const MAX_SWEEPS: usize = 8;
+
+/// One shifted kernel system `(s1·K + s0·I)·X = B` of a [`LowRankKernel::solve_shifted`]
+/// batch: its coefficients and its right-hand sides' columns in the stacked B.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Shifted {
+    /// Scale of K.
+    pub s1: f64,
+    /// Shift (> 0).
+    pub s0: f64,
+    /// First column of this system's right-hand sides in the stacked B.
+    pub first_col: usize,
+    /// Number of right-hand sides.
+    pub cols: usize,
+}
+
+/// `K ≈ U·diag(λ)·Uᵀ` (U n×r orthonormal) from a pivoted Cholesky of K stopped at pivots
+/// ≤ [`PIVOT_TOLERANCE`]·max diag (LAPACK `pstrf`'s criterion): the grid's kernels are
+/// numerically low-rank (at 3200 rows, ranks 14–571 over the toolbox's p ∈ 2^(−15:2:3)), so this
+/// costs O(n·r²) against the O(n³) tridiagonal reduction. It is only a preconditioner: every
+/// system `(s1·K + s0·I)·X = B` is solved by iterative refinement against the exact K (one
+/// matrix product with K per sweep), so the solutions are those of the exact K to the accuracy
+/// of a backward-stable direct solve (stopping rule in [`solve_shifted`](Self::solve_shifted)).
+pub(crate) struct LowRankKernel {
+    u: Mat<f64>,
+    evals: Vec<f64>,
+    /// Bound on ‖K − L·Lᵀ‖₂: the trace of the PSD remainder (its diagonal left by the
+    /// factorisation) plus n·ε·max diag for that diagonal's rounding.
+    residual: f64,
+}
+
+impl LowRankKernel {
+    /// None when the rank would exceed `max_rank` (then the tridiagonal route is cheaper).
+    pub fn new(k: &DMatrix<f64>, max_rank: usize) -> Option<Self> {
+        let n = k.nrows();
+        let mut d: Vec<f64> = (0..n).map(|i| k[(i, i)]).collect();
+        let max_diag = d.iter().copied().fold(0.0, f64::max);
+        let tol = PIVOT_TOLERANCE * max_diag;
+        let mut l = Mat::<f64>::zeros(n, max_rank.min(n));
+        let mut rank = 0;
+        loop {
+            let (piv, &dmax) = d.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1))?;
+            if dmax <= tol {
+                break;
+            }
+            if rank == l.ncols() {
+                return None;
+            }
+            let mut col: Vec<f64> = k.column(piv).iter().copied().collect();
+            for j in 0..rank {
+                let f = l[(piv, j)];
+                for (c, v) in col.iter_mut().zip(l.col(j).iter()) {
+                    *c -= f * v;
+                }
+            }
+            let s = dmax.sqrt();
+            for (i, c) in col.iter().enumerate() {
+                let v = c / s;
+                l[(i, rank)] = v;
+                d[i] -= v * v;
+            }
+            d[piv] = 0.0;
+            rank += 1;
+        }
+        let residual =
+            d.iter().map(|v| v.max(0.0)).sum::<f64>() + n as f64 * f64::EPSILON * max_diag;
+        if rank == 0 {
+            return Some(Self {
+                u: Mat::zeros(n, 0),
+                evals: Vec::new(),
+                residual,
+            });
+        }
+        // L = Q·R, L·Lᵀ = Q·(R·Rᵀ)·Qᵀ, R·Rᵀ = W·diag(λ)·Wᵀ: U = Q·W, orthonormal to round-off.
+        let qr = l.subcols(0, rank).qr();
+        let r = qr.thin_R();
+        let eig = (r * r.transpose()).self_adjoint_eigen(Side::Lower).ok()?;
+        let s = eig.S().column_vector();
+        Some(Self {
+            u: qr.compute_thin_Q() * eig.U(),
+            evals: (0..rank).map(|i| s[i].max(0.0)).collect(),
+            residual,
+        })
+    }
+
+    /// The preconditioner's inverse on the systems' columns of `b` (stacked as in
+    /// `systems`): `U·diag(1/(s1·λ + s0))·Uᵀ·B + (I − U·Uᵀ)·B/s0`.
+    fn apply_inverse(&self, b: MatRef<'_, f64>, systems: &[Shifted]) -> Mat<f64> {
+        let mut dt = self.u.transpose() * b;
+        for s in systems {
+            for j in s.first_col..s.first_col + s.cols {
+                for (i, v) in dt.col_mut(j).iter_mut().enumerate() {
+                    *v *= 1.0 / (s.s1 * self.evals[i] + s.s0) - 1.0 / s.s0;
+                }
+            }
+        }
+        let mut x = &self.u * dt;
+        for s in systems {
+            for j in s.first_col..s.first_col + s.cols {
+                for (xv, bv) in x.col_mut(j).iter_mut().zip(b.col(j).iter()) {
+                    *xv += bv / s.s0;
+                }
+            }
+        }
+        x
+    }
+
+    /// Solves every system of `systems` (right-hand sides stacked in `b`, n × Σ cols) against
+    /// the exact `k`: preconditioned iterative refinement, one product K·X per sweep over the
+    /// systems still refining. The iteration contracts by at most ρ = s1·‖K − LLᵀ‖₂/s0 per
+    /// sweep; a system stops when its error estimate (its last correction times the smaller of
+    /// ρ and the last observed contraction) is below 4ε of its solution (max norms), or when
+    /// its correction no longer halves (the limiting accuracy). It is reliable when that last
+    /// correction is within 64·ε·κ, κ = (s1·‖K‖∞ + s0)/s0 its condition bound: the forward
+    /// error a backward-stable direct solve promises. Returns X and one flag per system.
+    pub fn solve_shifted(
+        &self,
+        k: &DMatrix<f64>,
+        b: &Mat<f64>,
+        systems: &[Shifted],
+    ) -> (Mat<f64>, Vec<bool>) {
+        let norm_inf = norm_inf(k);
+        let kv = view(k);
+        let mut x = self.apply_inverse(b.as_ref(), systems);
+        let rho: Vec<f64> = systems
+            .iter()
+            .map(|s| s.s1 * self.residual / s.s0)
+            .collect();
+        let mut prev = vec![f64::INFINITY; systems.len()];
+        // Before any sweep the preconditioned solution's relative error is at most ρ/(1 − ρ).
+        let mut reliable: Vec<bool> = rho.iter().map(|&r| r <= 4.0 * f64::EPSILON).collect();
+        let mut active: Vec<usize> = (0..systems.len()).filter(|&j| !reliable[j]).collect();
+        for _ in 0..MAX_SWEEPS {
+            if active.is_empty() {
+                break;
+            }
+            // The active systems' columns side by side, re-indexed.
+            let mut sub = Vec::with_capacity(active.len());
+            let mut width = 0;
+            for &j in &active {
+                sub.push(Shifted {
+                    first_col: width,
+                    ..systems[j]
+                });
+                width += systems[j].cols;
+            }
+            let gather = |m: &Mat<f64>| {
+                let mut g = Mat::<f64>::zeros(m.nrows(), width);
+                for (s, &j) in sub.iter().zip(&active) {
+                    for c in 0..s.cols {
+                        g.col_mut(s.first_col + c)
+                            .copy_from(m.col(systems[j].first_col + c));
+                    }
+                }
+                g
+            };
+            let xa = gather(&x);
+            let mut ra = gather(b);
+            let kx = kv * &xa;
+            for s in &sub {
+                for c in s.first_col..s.first_col + s.cols {
+                    for ((r, k), x) in ra
+                        .col_mut(c)
+                        .iter_mut()
+                        .zip(kx.col(c).iter())
+                        .zip(xa.col(c).iter())
+                    {
+                        *r -= s.s1 * k + s.s0 * x;
+                    }
+                }
+            }
+            let dx = self.apply_inverse(ra.as_ref(), &sub);
+            let mut still = Vec::with_capacity(active.len());
+            for (s, &j) in sub.iter().zip(&active) {
+                let (mut dmax, mut xmax) = (0.0f64, 0.0f64);
+                for c in 0..s.cols {
+                    let dst = systems[j].first_col + c;
+                    for (xv, dv) in x
+                        .col_mut(dst)
+                        .iter_mut()
+                        .zip(dx.col(s.first_col + c).iter())
+                    {
+                        *xv += dv;
+                        dmax = dmax.max(dv.abs());
+                        xmax = xmax.max(xv.abs());
+                    }
+                }
+                let rel = if xmax > 0.0 { dmax / xmax } else { 0.0 };
+                let kappa = (s.s1 * norm_inf + s.s0) / s.s0;
+                reliable[j] = rel.is_finite() && rel <= 64.0 * f64::EPSILON * kappa.max(1.0);
+                let contraction = if prev[j].is_finite() {
+                    rho[j].min(rel / prev[j])
+                } else {
+                    rho[j]
+                };
+                let estimate = rel * contraction;
+                if rel.is_finite() && estimate > 4.0 * f64::EPSILON && rel < 0.5 * prev[j] {
+                    still.push(j);
+                }
+                prev[j] = rel;
+            }
+            active = still;
+        }
+        (x, reliable)
+    }
+}
+
+/// A grid point's solution from [`LowRankKernel::solve_points`] (original basis), with H's
+/// condition bound.
+pub(crate) struct PointSolution {
+    pub solution: Option<Solution>,
+    pub condition: f64,
+}
+
+impl LowRankKernel {
+    /// The MLS-SVR solutions (α, b) of every (γ, λ) in `points` for training outputs `y`
+    /// (n×m), as the Cholesky route splits H: `A₁ = cK + gI` for the differences between
+    /// outputs and `A₂ = (m + c)K + gI` for their sum, so per point A₁ is solved for
+    /// [1, y_t − ȳ (t < m − 1)] and A₂ for [1, Σ_t y_t], all refined in one batch. `solution` is None
+    /// when a system is not reliable (see [`solve_shifted`](Self::solve_shifted)) or
+    /// `condition·ε ≥ RELIABLE_LIMIT`: the caller re-solves that point on the Cholesky route.
+    pub fn solve_points(
+        &self,
+        k: &DMatrix<f64>,
+        y: &DMatrix<f64>,
+        points: &[(f64, f64)],
+    ) -> Vec<PointSolution> {
+        let (n, m) = (y.nrows(), y.ncols());
+        let mf = m as f64;
+        // Columns per point: [A₂: 1, Σy | A₁: 1, y_t − ȳ for t < m − 1] (the last difference
+        // is minus the sum of the others).
+        let per = m + 2;
+        let mean: Vec<f64> = (0..n).map(|i| y.row(i).sum() / mf).collect();
+        let b = Mat::from_fn(n, per * points.len(), |i, j| match j % per {
+            0 | 2 => 1.0,
+            1 => mf * mean[i],
+            t => y[(i, t - 3)] - mean[i],
+        });
+        let mut systems = Vec::with_capacity(2 * points.len());
+        for (p, &(gamma, lambda)) in points.iter().enumerate() {
+            let (c, g) = coefficients(m, gamma, lambda);
+            systems.push(Shifted {
+                s1: mf + c,
+                s0: g,
+                first_col: p * per,
+                cols: 2,
+            });
+            systems.push(Shifted {
+                s1: c,
+                s0: g,
+                first_col: p * per + 2,
+                cols: m,
+            });
+        }
+        let (x, ok) = self.solve_shifted(k, &b, &systems);
+        let norm = norm_inf(k);
+        points
+            .iter()
+            .enumerate()
+            .map(|(p, &(gamma, lambda))| {
+                let (c, g) = coefficients(m, gamma, lambda);
+                let condition = condition_from_norm(norm, m, c, g);
+                let col = |j: usize| x.col(p * per + j);
+                let solution =
+                    (ok[2 * p] && ok[2 * p + 1] && condition * f64::EPSILON < RELIABLE_LIMIT)
+                        .then(|| {
+                            // η_s,t = A₂⁻¹1/m + (δ_ts − 1/m)·A₁⁻¹1 ; ν_t = A₂⁻¹Σy/m + A₁⁻¹(y_t − ȳ).
+                            let eta: Vec<DMatrix<f64>> = (0..m)
+                                .map(|s| {
+                                    DMatrix::from_fn(n, m, |i, t| {
+                                        col(0)[i] / mf
+                                            + (f64::from(u8::from(t == s)) - 1.0 / mf) * col(2)[i]
+                                    })
+                                })
+                                .collect();
+                            let diff = |i: usize, t: usize| {
+                                if t + 1 < m {
+                                    col(3 + t)[i]
+                                } else {
+                                    -(0..m - 1).map(|s| col(3 + s)[i]).sum::<f64>()
+                                }
+                            };
+                            let nu = DMatrix::from_fn(n, m, |i, t| col(1)[i] / mf + diff(i, t));
+                            assemble(&eta, &nu, y, SolverRoute::Eigen, condition).ok()
+                        })
+                        .flatten();
+                PointSolution {
+                    solution,
+                    condition,
+                }
+            })
+            .collect()
     }
 }
