@@ -622,13 +622,14 @@ impl LowRankKernel {
     /// its correction no longer halves (the limiting accuracy). It is reliable when that last
     /// correction is within 64·ε·κ, κ = (s1·‖K‖∞ + s0)/s0 its condition bound: the forward
     /// error a backward-stable direct solve promises. Returns X and one flag per system.
+    /// `norm_inf` is ‖K‖∞.
     pub fn solve_shifted(
         &self,
         k: &DMatrix<f64>,
+        norm_inf: f64,
         b: &Mat<f64>,
         systems: &[Shifted],
     ) -> (Mat<f64>, Vec<bool>) {
-        let norm_inf = norm_inf(k);
         let kv = view(k);
         let mut x = self.apply_inverse(b.as_ref(), systems);
         let rho: Vec<f64> = systems
@@ -761,8 +762,8 @@ impl LowRankKernel {
                 cols: m,
             });
         }
-        let (x, ok) = self.solve_shifted(k, &b, &systems);
         let norm = norm_inf(k);
+        let (x, ok) = self.solve_shifted(k, norm, &b, &systems);
         points
             .iter()
             .enumerate()
