@@ -2,10 +2,11 @@
 //! files read by their binary-file sources (one path column, one content column): Arrow in,
 //! Arrow out, per file exactly what `freexo convert` does ([`crate::convert`]).
 //!
-//! - [`markers_batches`]: the marker rows of every file that converts, with its `path` and
-//!   its `subject` and `trial` partition values ([`schema::engine_markers`]);
-//! - [`files_batch`]: one row per file, its recording metadata or its error message
-//!   ([`schema::engine_files`]).
+//! - [`convert_batches`]: each file parsed once into its marker rows, with its `path` and its
+//!   `subject` and `trial` partition values ([`schema::engine_markers`]), and its row of the
+//!   per-file table, its recording metadata or its error message ([`schema::engine_files`]);
+//! - [`session_keys`] and [`angles_batches`]: the `--angles` grouping key and `freexo angles`
+//!   per session.
 //!
 //! One bad file never fails the batch: it gives no marker row and an `error` row.
 
@@ -13,9 +14,10 @@ use crate::convert::{self, ConvertSettings, Source};
 use crate::schema::{self, keys};
 use crate::{Error, Result, batch};
 use arrow::array::{
-    Array, ArrayRef, AsArray, Float64Builder, Int64Builder, RecordBatch, StringArray, StringBuilder,
+    Array, ArrayRef, AsArray, DictionaryArray, Float64Builder, Int32Array, Int64Builder,
+    RecordBatch, StringArray, StringBuilder,
 };
-use arrow::datatypes::DataType;
+use arrow::datatypes::{DataType, Int32Type};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -53,6 +55,19 @@ fn columns(paths: &ArrayRef, contents: &ArrayRef) -> Result<(ArrayRef, ArrayRef)
     ))
 }
 
+/// A column of `n` rows that all hold `value` (null when `None`), dictionary-encoded
+/// ([`schema::per_file`]): one dictionary entry and `n` zero keys, so a file's path and
+/// partition values cost 4 bytes per row, not their length, in flight and in the engines'
+/// partitioning.
+fn constant(value: Option<&str>, n: usize) -> ArrayRef {
+    let values: ArrayRef = Arc::new(StringArray::from_iter_values(value));
+    let keys = match value {
+        Some(_) => Int32Array::from(vec![0; n]),
+        None => Int32Array::new_null(n),
+    };
+    Arc::new(DictionaryArray::<Int32Type>::new(keys, values))
+}
+
 /// Parses every row: `(path, result)` in row order; `Ok(None)` for a file that is not a
 /// recording by its first bytes ([`convert::is_mocap`]: `freexo convert` does not take it
 /// as an input either).
@@ -84,121 +99,140 @@ fn parse_all(
         .collect())
 }
 
-/// The marker rows ([`schema::engine_markers`]) of every file of the batch that converts,
-/// one Arrow batch per source batch (about 64 Ki rows each); a file that fails gives none
-/// (its error is in [`files_batch`]). The rows and their order are those of the file
-/// `freexo convert` writes; `subject` and `trial` are its `--partition` values.
-pub fn markers_batches(
+/// Converts every file of the batch, each parsed once: its marker rows
+/// ([`schema::engine_markers`], one Arrow batch per source batch of about 64 Ki rows) and its
+/// row of the per-file table ([`schema::engine_files`]).
+///
+/// - A file that converts gives the rows and order of the file `freexo convert` writes, with
+///   `subject` and `trial` its `--partition` values, and a per-file row with the values
+///   `freexo convert` writes under [`keys`] (error null).
+/// - A file that fails gives no marker row and a per-file row with only `path` and `error`,
+///   the message of the command's report ([`batch::file_message`]).
+/// - A file that is not a recording by its first bytes ([`convert::is_mocap`]) gives
+///   neither, as `freexo convert` does not take it as an input.
+pub fn convert_batches(
     paths: &ArrayRef,
     contents: &ArrayRef,
     settings: &ConvertSettings,
-) -> Result<Vec<RecordBatch>> {
-    let mut out = Vec::new();
-    for (path, res) in parse_all(paths, contents, settings)? {
-        let Ok(Some(src)) = res else { continue };
-        let (_, batches) = convert::markers_table(&src)?;
-        let part = |v: Option<&str>| convert::partition_value(v);
-        let (subject, trial) = (
-            part(src.rec.subject.as_deref()),
-            part(src.rec.trial.as_deref()),
-        );
-        for b in batches {
-            let n = b.num_rows();
-            let mut cols: Vec<ArrayRef> = vec![Arc::new(StringArray::from_iter_values(
-                std::iter::repeat_n(&path, n),
-            ))];
-            cols.extend(b.columns().iter().cloned());
-            for v in [&subject, &trial] {
-                cols.push(Arc::new(StringArray::from_iter_values(
-                    std::iter::repeat_n(v, n),
-                )));
+) -> Result<(Vec<RecordBatch>, RecordBatch)> {
+    let parsed = parse_all(paths, contents, settings)?;
+    let mut markers = Vec::new();
+    let mut files = FileRows::with_capacity(parsed.len());
+    for (path, res) in &parsed {
+        match res {
+            Ok(None) => {}
+            Err(e) => files.push_error(path, batch::file_message(e, Path::new(path))),
+            Ok(Some(src)) => {
+                markers.extend(marker_batches(path, src)?);
+                files.push(path, src);
             }
-            out.push(
-                RecordBatch::try_new(schema::engine_markers(), cols)
-                    .map_err(|e| crate::parquet_io::pq_err(&src.path, e))?,
-            );
         }
     }
-    Ok(out)
+    Ok((markers, files.finish()?))
 }
 
-/// One row per file of the batch ([`schema::engine_files`]): its recording metadata (the
-/// values `freexo convert` writes under [`keys`]), or its error message as the command's
-/// report gives it ([`batch::file_message`]).
-pub fn files_batch(
-    paths: &ArrayRef,
-    contents: &ArrayRef,
-    settings: &ConvertSettings,
-) -> Result<RecordBatch> {
-    let parsed = parse_all(paths, contents, settings)?;
-    let n = parsed.len();
-    let mut path = StringBuilder::new();
-    let mut error = StringBuilder::new();
-    // sha256, format, original_units, subject, trial, labels, events, warnings
-    let mut strings: [StringBuilder; 8] = std::array::from_fn(|_| StringBuilder::new());
-    let mut rate = Float64Builder::with_capacity(n);
-    let mut first = Int64Builder::with_capacity(n);
-    let mut frames = Int64Builder::with_capacity(n);
-    for (p, res) in &parsed {
-        let src = match res {
-            Ok(None) => continue,
-            Ok(Some(src)) => Ok(src),
-            Err(e) => Err(e),
-        };
-        path.append_value(p);
-        match src {
-            Err(e) => {
-                error.append_value(batch::file_message(e, Path::new(p)));
-                strings.iter_mut().for_each(|s| s.append_null());
-                rate.append_null();
-                first.append_null();
-                frames.append_null();
-            }
-            Ok(src) => {
-                error.append_null();
-                let kv = crate::parquet_io::kv_map(&crate::parquet_io::markers_metadata(
-                    &src.rec, &src.write,
-                ));
-                let get = |k: &str| kv.get(k).cloned().unwrap_or_default();
-                let part = |v: Option<&str>| convert::partition_value(v);
-                let values = [
-                    get(keys::SOURCE_SHA256),
-                    get(keys::FORMAT),
-                    get(keys::ORIGINAL_UNITS),
-                    part(src.rec.subject.as_deref()),
-                    part(src.rec.trial.as_deref()),
-                    get(keys::MARKER_LABELS),
-                    get(keys::EVENTS),
-                    get(keys::WARNINGS),
-                ];
-                for (s, v) in strings.iter_mut().zip(values) {
-                    s.append_value(v);
-                }
-                rate.append_value(src.rec.rate_hz);
-                first.append_value(i64::from(src.rec.first_frame));
-                frames.append_value(src.rec.n_frames as i64);
-            }
+/// One recording's marker rows with its `path`, `subject` and `trial` columns.
+fn marker_batches(path: &str, src: &Source) -> Result<Vec<RecordBatch>> {
+    let (_, batches) = convert::markers_table(src)?;
+    let part = |v: Option<&str>| convert::partition_value(v);
+    let (subject, trial) = (
+        part(src.rec.subject.as_deref()),
+        part(src.rec.trial.as_deref()),
+    );
+    batches
+        .into_iter()
+        .map(|b| {
+            let n = b.num_rows();
+            let mut cols = vec![constant(Some(path), n)];
+            cols.extend(b.columns().iter().cloned());
+            cols.push(constant(Some(&subject), n));
+            cols.push(constant(Some(&trial), n));
+            RecordBatch::try_new(schema::engine_markers(), cols)
+                .map_err(|e| crate::parquet_io::pq_err(&src.path, e))
+        })
+        .collect()
+}
+
+/// The builders of the per-file table ([`schema::engine_files`]), one row per input file.
+struct FileRows {
+    path: StringBuilder,
+    error: StringBuilder,
+    /// sha256, format, original_units, subject, trial, labels, events, warnings
+    strings: [StringBuilder; 8],
+    rate: Float64Builder,
+    first: Int64Builder,
+    frames: Int64Builder,
+}
+
+impl FileRows {
+    fn with_capacity(n: usize) -> Self {
+        Self {
+            path: StringBuilder::new(),
+            error: StringBuilder::new(),
+            strings: std::array::from_fn(|_| StringBuilder::new()),
+            rate: Float64Builder::with_capacity(n),
+            first: Int64Builder::with_capacity(n),
+            frames: Int64Builder::with_capacity(n),
         }
     }
-    let [sha, format, units, subject, trial, labels, events, warnings] =
-        strings.map(|mut b| Arc::new(b.finish()) as ArrayRef);
-    let cols: Vec<ArrayRef> = vec![
-        Arc::new(path.finish()),
-        Arc::new(error.finish()),
-        sha,
-        format,
-        Arc::new(rate.finish()),
-        units,
-        Arc::new(first.finish()),
-        Arc::new(frames.finish()),
-        subject,
-        trial,
-        labels,
-        events,
-        warnings,
-    ];
-    RecordBatch::try_new(schema::engine_files(), cols)
-        .map_err(|e| crate::parquet_io::pq_err(Path::new("<batch>"), e))
+
+    /// A file that failed: its path and message, every other column null.
+    fn push_error(&mut self, path: &str, message: String) {
+        self.path.append_value(path);
+        self.error.append_value(message);
+        self.strings.iter_mut().for_each(|s| s.append_null());
+        self.rate.append_null();
+        self.first.append_null();
+        self.frames.append_null();
+    }
+
+    /// A file that converts: what its marker file's metadata holds.
+    fn push(&mut self, path: &str, src: &Source) {
+        self.path.append_value(path);
+        self.error.append_null();
+        let kv =
+            crate::parquet_io::kv_map(&crate::parquet_io::markers_metadata(&src.rec, &src.write));
+        let get = |k: &str| kv.get(k).cloned().unwrap_or_default();
+        let part = |v: Option<&str>| convert::partition_value(v);
+        let values = [
+            get(keys::SOURCE_SHA256),
+            get(keys::FORMAT),
+            get(keys::ORIGINAL_UNITS),
+            part(src.rec.subject.as_deref()),
+            part(src.rec.trial.as_deref()),
+            get(keys::MARKER_LABELS),
+            get(keys::EVENTS),
+            get(keys::WARNINGS),
+        ];
+        for (s, v) in self.strings.iter_mut().zip(values) {
+            s.append_value(v);
+        }
+        self.rate.append_value(src.rec.rate_hz);
+        self.first.append_value(i64::from(src.rec.first_frame));
+        self.frames.append_value(src.rec.n_frames as i64);
+    }
+
+    fn finish(mut self) -> Result<RecordBatch> {
+        let [sha, format, units, subject, trial, labels, events, warnings] =
+            self.strings.map(|mut b| Arc::new(b.finish()) as ArrayRef);
+        let cols: Vec<ArrayRef> = vec![
+            Arc::new(self.path.finish()),
+            Arc::new(self.error.finish()),
+            sha,
+            format,
+            Arc::new(self.rate.finish()),
+            units,
+            Arc::new(self.first.finish()),
+            Arc::new(self.frames.finish()),
+            subject,
+            trial,
+            labels,
+            events,
+            warnings,
+        ];
+        RecordBatch::try_new(schema::engine_files(), cols)
+            .map_err(|e| crate::parquet_io::pq_err(Path::new("<batch>"), e))
+    }
 }
 
 /// The (subject, session) of every row that converts, aligned with the input rows (null
@@ -267,17 +301,12 @@ pub fn angles_batches(
                 let b = t.to_record_batch()?;
                 let n = b.num_rows();
                 let mut cols: Vec<ArrayRef> = vec![
-                    Arc::new(StringArray::from_iter_values(std::iter::repeat_n(
-                        &path_s, n,
-                    ))),
+                    constant(Some(&path_s), n),
                     arrow::array::new_null_array(&DataType::Utf8, n),
                 ];
                 cols.extend(b.columns().iter().cloned());
-                for v in [&subject, &trial] {
-                    cols.push(Arc::new(StringArray::from_iter_values(
-                        std::iter::repeat_n(v, n),
-                    )));
-                }
+                cols.push(constant(Some(&subject), n));
+                cols.push(constant(Some(&trial), n));
                 RecordBatch::try_new(schema.clone(), cols).map_err(|e| err(path, e))?
             }
             (res, part) => {
@@ -286,15 +315,15 @@ pub fn angles_batches(
                     Ok(_) => "no partition values".into(),
                 };
                 let mut cols: Vec<ArrayRef> = vec![
-                    Arc::new(StringArray::from(vec![path_s.clone()])),
+                    constant(Some(&path_s), 1),
                     Arc::new(StringArray::from(vec![message])),
                 ];
                 for f in &schema.fields()[2..schema.fields().len() - 2] {
                     cols.push(arrow::array::new_null_array(f.data_type(), 1));
                 }
                 let (s, t) = part.unzip();
-                cols.push(Arc::new(StringArray::from(vec![s])));
-                cols.push(Arc::new(StringArray::from(vec![t])));
+                cols.push(constant(s.as_deref(), 1));
+                cols.push(constant(t.as_deref(), 1));
                 RecordBatch::try_new(schema.clone(), cols).map_err(|e| err(path, e))?
             }
         };

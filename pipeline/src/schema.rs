@@ -86,6 +86,14 @@ fn with_unit(field: Field, unit: &str) -> Field {
     field.with_metadata(HashMap::from([(UNIT.to_string(), unit.to_string())]))
 }
 
+/// The type of the engines' columns whose value is the same on every row of a file (`path`,
+/// `subject`, `trial`): a dictionary (int32 keys, utf8 values), so that millions of marker
+/// rows do not each carry a copy of the path. Spark, which has no dictionary type, gets them
+/// as plain strings (`freexo.spark`).
+pub fn per_file() -> DataType {
+    dictionary()
+}
+
 fn dictionary() -> DataType {
     DataType::Dictionary(Box::new(DataType::Int32), Box::new(DataType::Utf8))
 }
@@ -434,26 +442,26 @@ pub fn ik_schema() -> SchemaRef {
 /// [`crate::convert::partition_value`]), carried as columns by the engines' map steps.
 pub const PARTITION_COLUMNS: [&str; 2] = ["subject", "trial"];
 
-/// The marker rows of the Spark and Ray map steps ([`crate::engine::markers_batches`]):
+/// The marker rows of the Spark and Ray map steps ([`crate::engine::convert_batches`]):
 /// `path` (the source file, the key of the `recordings` table), the [`markers`] columns, then
-/// `subject` and `trial` (utf8, the partition values). The engines write these two as
+/// `subject` and `trial` (the partition values; all three [`per_file`]). The engines write these two as
 /// `subject=…/trial=…` folders, which gives the dataset of `freexo convert --partition`; the
 /// `path` column keeps apart what the command keeps apart by file name (two sources of one
 /// subject and trial, e.g. the same trial exported as C3D and CSV).
 pub fn engine_markers() -> SchemaRef {
     static S: OnceLock<SchemaRef> = OnceLock::new();
     S.get_or_init(|| {
-        let mut fields = vec![Field::new("path", DataType::Utf8, false)];
+        let mut fields = vec![Field::new("path", per_file(), false)];
         fields.extend(markers().fields().iter().map(|f| f.as_ref().clone()));
         for c in PARTITION_COLUMNS {
-            fields.push(Field::new(c, DataType::Utf8, false));
+            fields.push(Field::new(c, per_file(), false));
         }
         Arc::new(Schema::new(fields))
     })
     .clone()
 }
 
-/// One row per input file of the Spark and Ray conversions ([`crate::engine::files_batch`]):
+/// One row per input file of the Spark and Ray conversions ([`crate::engine::convert_batches`]):
 /// `path`, `error` (the message `freexo convert` reports for a file that fails, null when it
 /// converts) and, for a file that converts, what its marker file's metadata holds
 /// ([`keys`]): `sha256`, `format`, `rate_hz` (Hz), `original_units`, `first_frame`,
@@ -491,7 +499,7 @@ pub fn engine_angles() -> SchemaRef {
     static S: OnceLock<SchemaRef> = OnceLock::new();
     S.get_or_init(|| {
         let mut fields = vec![
-            Field::new("path", DataType::Utf8, false),
+            Field::new("path", per_file(), false),
             Field::new("error", DataType::Utf8, true),
         ];
         fields.extend(
@@ -501,7 +509,7 @@ pub fn engine_angles() -> SchemaRef {
                 .map(|f| f.as_ref().clone().with_nullable(true)),
         );
         for c in PARTITION_COLUMNS {
-            fields.push(Field::new(c, DataType::Utf8, true));
+            fields.push(Field::new(c, per_file(), true));
         }
         Arc::new(Schema::new(fields))
     })

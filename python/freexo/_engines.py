@@ -1,5 +1,6 @@
-"""What the Spark and Ray conversions share: the command line, the output layout and the
-Arrow map functions around the Rust map steps (``freexo._native.engine_*``).
+"""What the Spark and Ray conversions share: the command line, the output layout, the Arrow
+map functions around the Rust map steps (``freexo._native.engine_*``) and the map-side
+writers.
 
 Output of ``convert INPUT... -o OUT``:
 
@@ -17,6 +18,7 @@ Output of ``convert INPUT... -o OUT``:
 from __future__ import annotations
 
 import argparse
+import functools
 import importlib.machinery
 import os
 import sys
@@ -24,6 +26,7 @@ from dataclasses import dataclass
 from typing import Iterator, Optional
 
 import pyarrow as pa
+import pyarrow.compute as pc
 
 from . import _native
 
@@ -82,25 +85,100 @@ def check_workers_can_import(cwd: Optional[str] = None) -> None:
                 "and would import this file instead of the freexo package; run from another "
                 "directory")
 
-def markers_fn(opts: Options):
-    """``Iterator[RecordBatch(path, content)] → Iterator[RecordBatch]`` of marker rows."""
+#: The Parquet settings of ``freexo convert``'s marker files (zstd level 3, a dictionary on
+#: ``marker`` and on the engines' ``path``, no statistics on ``marker``), as pyarrow writer
+#: options: the engines write what the CLI writes, at the CLI's cost.
+PARQUET = dict(
+    compression="zstd",
+    compression_level=3,
+    use_dictionary=["path", "marker"],
+    write_statistics=["frame", "time_s", "x_m", "y_m", "z_m", "residual"],
+)
 
-    def fn(batches: Iterator[pa.RecordBatch]) -> Iterator[pa.RecordBatch]:
-        for b in batches:
-            t = _native.engine_markers(b.column("path"), b.column("content"), **opts.read_kwargs())
-            yield from t.to_batches()
 
-    return fn
+def convert(batch: pa.RecordBatch, opts: Options):
+    """The Rust map step on one (path, content) batch, each file parsed once: (marker rows,
+    one row per file) — see ``freexo._native.engine_convert``."""
+    return _native.engine_convert(batch.column("path"), batch.column("content"), **opts.read_kwargs())
 
 
-def files_fn(opts: Options):
-    """``Iterator[RecordBatch(path, content)] → Iterator[RecordBatch]``: one row per file."""
+@functools.lru_cache(maxsize=None)
+def schemas():
+    """The Arrow schemas of the map steps' outputs: (marker rows, per-file rows, angles
+    rows)."""
+    empty = pa.array([], pa.string()), pa.array([], pa.binary())
+    markers, files = _native.engine_convert(*empty)
+    return markers.schema, files.schema, _native.engine_angles(*empty).schema
 
-    def fn(batches: Iterator[pa.RecordBatch]) -> Iterator[pa.RecordBatch]:
-        for b in batches:
-            yield _native.engine_files(b.column("path"), b.column("content"), **opts.read_kwargs())
 
-    return fn
+def filesystem(out: str):
+    """(pyarrow filesystem, root path) of ``out``: a local path or any URI pyarrow knows
+    (``s3://…``, ``gs://…``, ``hdfs://…``, ``abfs://…``); Hadoop's ``s3a://`` and ``s3n://``
+    name the same objects as ``s3://``."""
+    import pyarrow.fs as pafs
+
+    scheme, sep, rest = out.partition("://")
+    if not sep:
+        return pafs.FileSystem.from_uri(os.path.abspath(out))
+    if scheme in ("s3a", "s3n"):
+        out = f"s3://{rest}"
+    return pafs.FileSystem.from_uri(out)
+
+
+def clear(out: str, name: str) -> None:
+    """``out/name/`` created, or emptied when it exists (the output is overwritten, never
+    mixed with an earlier run's files)."""
+    fs, root = filesystem(out)
+    fs.create_dir(f"{root}/{name}", recursive=True)
+    fs.delete_dir_contents(f"{root}/{name}")
+
+
+def write_markers(markers: pa.Table, out: str, basename: str) -> None:
+    """Map-side writer: one task's marker rows into the Hive-partitioned ``out/markers``
+    dataset with pyarrow's dataset writer (the one Ray's ``write_parquet`` calls), at the
+    CLI's Parquet settings (:data:`PARQUET`), the partition columns dropped from the files as
+    ``freexo convert --partition`` does. ``basename`` (unique per task, the same when a task is
+    retried) names the files, ``{basename}-{i}.parquet`` per partition: a retried task
+    replaces its files, never doubles them."""
+    import pyarrow.dataset as ds
+
+    if markers.num_rows == 0:
+        return
+    fs, root = filesystem(out)
+    ds.write_dataset(
+        markers,
+        f"{root}/markers",
+        filesystem=fs,
+        format="parquet",
+        partitioning=PARTITION,
+        partitioning_flavor="hive",
+        basename_template=f"{basename}-{{i}}.parquet",
+        existing_data_behavior="overwrite_or_ignore",
+        file_options=ds.ParquetFileFormat().make_write_options(**PARQUET),
+    )
+
+
+def write_small(table: pa.Table, out: str, name: str) -> None:
+    """A small table (one row per file) written by the driver as
+    ``out/name/part-0.parquet``, the folder replaced."""
+    import pyarrow.parquet as pq
+
+    clear(out, name)
+    fs, root = filesystem(out)
+    pq.write_table(table, f"{root}/{name}/part-0.parquet", filesystem=fs)
+
+
+def split_files(files: pa.Table):
+    """The per-file rows as (``recordings``, ``errors``) tables."""
+    ok = files.filter(pc.is_null(files["error"])).drop_columns(["error"])
+    bad = files.filter(pc.is_valid(files["error"])).select(["path", "error"])
+    return ok, bad.rename_columns(["path", "message"])
+
+
+#: The (path, content) batches with their ``--angles`` grouping key (:func:`session_keys_fn`).
+KEYED = pa.schema(
+    [("path", pa.string()), ("content", pa.binary()), ("subject", pa.string()), ("session", pa.string())]
+)
 
 
 def session_keys_fn(opts: Options):
@@ -112,8 +190,7 @@ def session_keys_fn(opts: Options):
                 b.column("path"), b.column("content"), motive_up=opts.motive_up
             )
             yield pa.RecordBatch.from_arrays(
-                [b.column("path"), b.column("content"), k.column(0), k.column(1)],
-                names=["path", "content", "subject", "session"],
+                [b.column("path"), b.column("content"), k.column(0), k.column(1)], schema=KEYED
             )
 
     return fn

@@ -135,15 +135,12 @@ def ik(
     """``freexo ik`` on one trial: the table of ``<trial>.ik.parquet`` (θ1…θ7 [rad], errors
     [rad, m], iterations, convergence per frame and solver)."""
 
-def engine_markers(
+def engine_convert(
     paths: pa.Array, contents: pa.Array, *, markers: Optional[str] = None, motive_up: str = "y"
-) -> pa.Table:
-    """Map step of ``freexo.spark`` / ``freexo.ray``: marker rows plus ``subject``, ``trial``."""
-
-def engine_files(
-    paths: pa.Array, contents: pa.Array, *, markers: Optional[str] = None, motive_up: str = "y"
-) -> pa.RecordBatch:
-    """Map step of ``freexo.spark`` / ``freexo.ray``: one row per file (metadata or error)."""
+) -> Tuple[pa.Table, pa.RecordBatch]:
+    """Map step of ``freexo.spark`` / ``freexo.ray``, each file parsed once: its marker rows
+    plus ``path``, ``subject``, ``trial`` (dictionary-encoded), and one row per file
+    (metadata or error)."""
 
 def version() -> str:
     """``freexo-pipeline <version>`` of the Rust library."""

@@ -1,14 +1,17 @@
-"""freexo on Ray Data: a whole study converted by the Rust reader inside ``map_batches``.
+"""freexo on Ray Data: a whole study converted by the Rust reader in Ray's write tasks.
 
-    python -m freexo.ray convert INPUT... -o OUT [--num-cpus 2] [--angles]
+    python -m freexo.ray convert INPUT... -o OUT [--num-cpus 2] [--blocks N] [--angles]
 
 or :func:`convert` from a driver that called ``ray.init``. Files are read with
 ``ray.data.read_binary_files(..., include_paths=True)`` (every file; recognised by content as
-``freexo convert`` does, other files ignored), converted with
-``map_batches(..., batch_format="pyarrow")`` and written with ``write_parquet``; the layout is in
-:mod:`freexo._engines`. One corrupt file never fails the job: it lands in ``errors``. With
-``--angles`` the files are grouped by (subject, session) (``groupby(...).map_groups``) and
-``freexo angles`` runs per group.
+``freexo convert`` does, other files ignored) in ``--blocks`` tasks (default twice the
+cluster's CPUs) and handed to a datasink (``write_datasink``) whose write tasks parse each
+file once, write its marker rows with pyarrow's dataset writer (what ``write_parquet`` calls,
+at the CLI's Parquet settings) and return its per-file row to the driver, which writes the
+``recordings`` and ``errors`` tables; the layout is in :mod:`freexo._engines`. One corrupt
+file never fails the job: it lands in ``errors``. With ``--angles`` the files are grouped by
+(subject, session) (``map_batches`` → ``groupby(...).map_groups``), ``freexo angles`` runs
+per group and ``write_parquet`` writes the rows.
 """
 
 from __future__ import annotations
@@ -24,93 +27,143 @@ from . import _engines
 from ._engines import PARTITION, Options, Summary
 
 
-def _batch_fn(fn):
-    """A ``map_batches`` function (pyarrow.Table → pyarrow.Table) from an Arrow map step over
-    (path, content) record batches; Ray's column is ``bytes``."""
+def _path_content(block) -> pa.Table:
+    """A block of ``read_binary_files(..., include_paths=True)`` as the (path, content)
+    columns of the map steps (Ray names the bytes ``bytes``), in one chunk."""
+    from ray.data.block import BlockAccessor
 
-    def wrapped(table: pa.Table) -> pa.Table:
-        t = table.rename_columns(["content" if c == "bytes" else c for c in table.column_names])
-        out = list(fn(iter(t.combine_chunks().to_batches())))
-        return pa.Table.from_batches(out) if out else _empty(fn)
-
-    return wrapped
+    t = BlockAccessor.for_block(block).to_arrow()
+    return t.rename_columns(["content" if c == "bytes" else c for c in t.column_names]).combine_chunks()
 
 
-def _recordings_keyed(opts: Options):
-    """(path, bytes) → (path, content, subject, session) of the recordings (files that are
-    no recording or fail to parse have no session and are dropped: they are in ``errors``)."""
-    keys_fn = _batch_fn(_engines.session_keys_fn(opts))
+class _ConvertSink:
+    """The conversion as a Ray Data datasink (made one by :func:`_sink`: Ray is imported
+    lazily). Each write task gets its read blocks of (path, bytes), runs the Rust map step
+    once per file, writes the marker rows (:func:`freexo._engines.write_markers`: pyarrow's
+    dataset writer, which Ray's ``write_parquet`` also calls) and returns the per-file rows,
+    which Ray hands to :meth:`on_write_complete` on the driver. So every file is read and
+    parsed once and the per-file rows need no second pass (measured against ``map_batches →
+    write_parquet`` plus a per-file pass in docs/cluster.md#throughput)."""
 
-    def fn(table: pa.Table) -> pa.Table:
-        k = keys_fn(table)
-        return k.filter(pc.is_valid(k["session"]))
+    def __init__(self, out: str, opts: Options):
+        import uuid
 
-    return fn
+        self.out, self.opts = out, opts
+        self.run = uuid.uuid4().hex
+        self.files: list = []
+
+    def on_write_start(self, schema=None) -> None:
+        _engines.clear(self.out, "markers")
+
+    def write(self, blocks, ctx) -> pa.Table:
+        markers, files = [], []
+        for block in blocks:
+            for batch in _path_content(block).to_batches():
+                m, f = _engines.convert(batch, self.opts)
+                markers.append(m)
+                files.append(f)
+        schema_m, schema_f, _ = _engines.schemas()
+        _engines.write_markers(
+            pa.concat_tables([pa.Table.from_batches([], schema=schema_m), *markers]),
+            self.out,
+            f"{self.run}-{ctx.task_idx:06d}",
+        )
+        return pa.Table.from_batches(files, schema=schema_f)
+
+    def on_write_complete(self, write_result) -> None:
+        self.files = list(write_result.write_returns)
+
+    def on_write_failed(self, error: Exception) -> None:
+        pass
+
+    def get_name(self) -> str:
+        return "FreexoConvert"
+
+    @property
+    def supports_distributed_writes(self) -> bool:
+        return True
+
+    @property
+    def min_rows_per_write(self):
+        return None
 
 
-def _empty(fn):
-    empty = pa.RecordBatch.from_arrays(
-        [pa.array([], pa.string()), pa.array([], pa.binary())], names=["path", "content"]
-    )
-    out = list(fn(iter([empty])))
-    return pa.Table.from_batches(out) if out and out[0].schema else pa.table({})
+def _sink(out: str, opts: Options):
+    """A :class:`_ConvertSink` that is a ``ray.data.Datasink``."""
+    from ray.data import Datasink
+
+    cls = type("FreexoConvertDatasink", (_ConvertSink, Datasink), {})
+    return cls(out, opts)
 
 
-def _plain(table: pa.Table) -> pa.Table:
-    """Dictionary columns decoded (blocks from different files carry different
-    dictionaries; the Parquet writer re-encodes anyway)."""
-    cols = [
-        pc.cast(c, c.type.value_type) if pa.types.is_dictionary(c.type) else c
-        for c in table.columns
-    ]
-    return pa.table(cols, names=table.column_names)
+def _blocks(override: Optional[int]) -> int:
+    """Read blocks (one task each): ``override``, else twice the cluster's CPUs: enough
+    for the scheduler to balance, few enough that a task's fixed cost stays small next to
+    its files' conversion (measured in docs/cluster.md#throughput)."""
+    import ray
+
+    return override or max(2, 2 * int(ray.cluster_resources().get("CPU", 1)))
 
 
-def convert(inputs: Sequence[str], out: str, opts: Optional[Options] = None) -> Summary:
+def convert(
+    inputs: Sequence[str], out: str, opts: Optional[Options] = None, blocks: Optional[int] = None
+) -> Summary:
     """Converts the recordings under ``inputs`` into ``out`` (see :mod:`freexo._engines`) on
-    the running Ray cluster (``ray.init`` first); returns how many files converted and
-    failed."""
+    the running Ray cluster (``ray.init`` first), in ``blocks`` read tasks (default: twice
+    the cluster's CPUs); returns how many files converted and failed."""
     _engines.check_workers_can_import()
+    import ray
     import ray.data
 
     opts = opts or Options()
-    files = ray.data.read_binary_files([os.path.abspath(p) for p in inputs], include_paths=True)
-    markers_fn = _batch_fn(_engines.markers_fn(opts))
-    (
-        files.map_batches(lambda t: _plain(markers_fn(t)), batch_format="pyarrow")
-        .write_parquet(os.path.join(out, "markers"), partition_cols=PARTITION)
+    files = ray.data.read_binary_files(
+        [os.path.abspath(p) for p in inputs], include_paths=True, override_num_blocks=_blocks(blocks)
     )
-    per_file = files.map_batches(_batch_fn(_engines.files_fn(opts)), batch_format="pyarrow")
-    table = pa.concat_tables(
-        [pa.Table.from_batches([b]) if isinstance(b, pa.RecordBatch) else b
-         for b in ray.get(per_file.to_arrow_refs())]
+    sink = _sink(out, opts)
+    files.write_datasink(sink)
+    ok, bad = _engines.split_files(
+        pa.concat_tables([pa.Table.from_batches([], schema=_engines.schemas()[1]), *sink.files])
     )
-    ok = table.filter(pc.is_null(table["error"])).drop_columns(["error"])
-    bad = table.filter(pc.is_valid(table["error"])).select(["path", "error"])
-    bad = bad.rename_columns(["path", "message"])
-    ray.data.from_arrow(ok).write_parquet(os.path.join(out, "recordings"))
-    ray.data.from_arrow(bad).write_parquet(os.path.join(out, "errors"))
+    _engines.write_small(ok, out, "recordings")
+    _engines.write_small(bad, out, "errors")
     summary = Summary(converted=ok.num_rows, failed=bad.num_rows)
     if opts.angles:
-        keyed = files.map_batches(_recordings_keyed(opts), batch_format="pyarrow")
+        keyed = files.map_batches(_keyed(opts), batch_format="pyarrow", batch_size=None)
         rows = keyed.groupby(["subject", "session"]).map_groups(
             lambda t: _engines.angles_table(t.select(["path", "content"]), opts),
             batch_format="pyarrow",
         )
         t = pa.concat_tables(ray.get(rows.to_arrow_refs()))
         good = t.filter(pc.is_null(t["error"])).drop_columns(["error"])
-        ray.data.from_arrow(good).write_parquet(os.path.join(out, "angles"), partition_cols=PARTITION)
+        ray.data.from_arrow(good).write_parquet(
+            os.path.join(out, "angles"), partition_cols=PARTITION, mode="overwrite"
+        )
         errs = t.filter(pc.is_valid(t["error"])).select(["path", "error"])
         errs = errs.rename_columns(["path", "message"])
-        ray.data.from_arrow(errs).write_parquet(os.path.join(out, "angles_errors"))
+        _engines.write_small(errs, out, "angles_errors")
         summary.angles_failed = errs.num_rows
     return summary
+
+
+def _keyed(opts: Options):
+    """A ``map_batches`` function: (path, bytes) → (path, content, subject, session) of the
+    recordings (files that are no recording or fail to parse have no session and are
+    dropped: they are in ``errors``)."""
+    keys = _engines.session_keys_fn(opts)
+
+    def fn(block: pa.Table) -> pa.Table:
+        t = _path_content(block)
+        out = [k.filter(pc.is_valid(k.column("session"))) for k in keys(iter(t.to_batches()))]
+        return pa.Table.from_batches(out, schema=_engines.KEYED)
+
+    return fn
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     def extra(c):
         c.add_argument("--num-cpus", type=int, default=None, help="CPUs of a local Ray (default: all)")
         c.add_argument("--address", default=None, help="a running cluster (default: local)")
+        c.add_argument("--blocks", type=int, default=None, help="read tasks (default: 2 x the CPUs)")
 
     args = _engines.parser("ray", extra).parse_args(argv)
     import ray
@@ -123,7 +176,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         configure_logging=False,
     )
     try:
-        summary = convert(args.inputs, args.out, _engines.options(args))
+        summary = convert(args.inputs, args.out, _engines.options(args), args.blocks)
     finally:
         ray.shutdown()
     return _engines.report(summary)

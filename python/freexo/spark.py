@@ -1,17 +1,19 @@
 """freexo on Apache Spark: a whole study converted by the Rust reader inside ``mapInArrow``.
 
-    python -m freexo.spark convert INPUT... -o OUT [--master local[2]] [--angles]
+    python -m freexo.spark convert INPUT... -o OUT [--master local[2]] [--writer freexo|spark] [--angles]
 
 or, from a job that has a session, :func:`convert`. Files are read with Spark's
 ``binaryFile`` source (recursive; every file, recognised by content as ``freexo convert``
-does: other files are ignored), converted per partition with ``mapInArrow`` and written by
-Spark's Parquet writer; the layout is in :mod:`freexo._engines`. One corrupt file never fails
-the job: it lands in ``errors``. With ``--angles`` the files are grouped by (subject,
+does: other files are ignored) and converted per partition with ``mapInArrow``, each file
+parsed once. By default (``--writer freexo``) each task writes its marker rows with pyarrow's
+dataset writer (the CLI's column types and Parquet settings) and returns the per-file rows,
+which the driver writes as ``recordings`` and ``errors``. With ``--writer spark`` Spark's own
+Parquet writer writes the marker rows (its commit protocol, any Hadoop filesystem) and a
+second pass gives the per-file rows; Spark has no unsigned or dictionary type, so there
+``frame`` is a 64-bit integer (u32 in ``freexo convert``'s files) and ``marker`` a plain
+string, with the same values. The layout is in :mod:`freexo._engines`. One corrupt file never
+fails the job: it lands in ``errors``. With ``--angles`` the files are grouped by (subject,
 session) and ``freexo angles`` runs per group in ``groupBy(...).applyInArrow``.
-
-Spark has no unsigned integer type: ``frame`` is a 64-bit integer here (u32 in
-``freexo convert``'s files), ``marker`` a plain string (a dictionary there); the values are
-the same.
 """
 
 from __future__ import annotations
@@ -56,51 +58,42 @@ def _cast(fn, schema: pa.Schema):
     return wrapped
 
 
-def _schemas():
-    from . import _native
-
-    empty = pa.array([], pa.string()), pa.array([], pa.binary())
-    return (
-        _native.engine_markers(*empty).schema,
-        _native.engine_files(*empty).schema,
-        _native.engine_angles(*empty).schema,
-    )
+#: Who writes the marker rows: ``"freexo"`` (the default: each task writes its rows with
+#: :func:`freexo._engines.write_markers`, the files and types of ``freexo convert
+#: --partition``, each file parsed once) or ``"spark"`` (Spark's own Parquet writer, through
+#: its commit protocol and any Hadoop filesystem; ``frame`` int64, ``marker`` plain; each file
+#: parsed twice). Measured side by side in docs/cluster.md#throughput.
+WRITERS = ("freexo", "spark")
 
 
-def convert(spark, inputs: Sequence[str], out: str, opts: Optional[Options] = None) -> Summary:
+def convert(
+    spark, inputs: Sequence[str], out: str, opts: Optional[Options] = None, writer: str = "freexo"
+) -> Summary:
     """Converts the recordings under ``inputs`` into ``out`` (see :mod:`freexo._engines`)
-    with the given SparkSession; returns how many files converted and failed."""
+    with the given SparkSession, the marker rows written by ``writer`` (:data:`WRITERS`);
+    returns how many files converted and failed."""
     _engines.check_workers_can_import()
+    if writer not in WRITERS:
+        raise ValueError(f"writer: {writer!r} is not one of {', '.join(WRITERS)}")
     from pyspark import StorageLevel
     from pyspark.sql import functions as F
 
     opts = opts or Options()
-    markers_schema, files_schema, angles_schema = _schemas()
+    markers_schema, files_schema, angles_schema = _engines.schemas()
     files = (
         spark.read.format("binaryFile")
         .option("recursiveFileLookup", "true")
         .load([os.path.abspath(p) for p in inputs])
         .select("path", "content")
     )
-    (
-        files.mapInArrow(_cast(_engines.markers_fn(opts), markers_schema), _spark_schema(markers_schema))
-        .write.mode("overwrite")
-        .partitionBy(*PARTITION)
-        .parquet(os.path.join(out, "markers"))
-    )
-    per_file = files.mapInArrow(
-        _cast(_engines.files_fn(opts), files_schema), _spark_schema(files_schema)
-    ).persist(StorageLevel.MEMORY_AND_DISK)
-    ok = per_file.where(F.col("error").isNull()).drop("error")
-    bad = per_file.where(F.col("error").isNotNull()).select("path", F.col("error").alias("message"))
-    ok.write.mode("overwrite").parquet(os.path.join(out, "recordings"))
-    bad.write.mode("overwrite").parquet(os.path.join(out, "errors"))
-    summary = Summary(converted=ok.count(), failed=bad.count())
-    per_file.unpersist()
+    if writer == "freexo":
+        summary = _convert_map_side(files, out, opts, files_schema)
+    else:
+        summary = _convert_spark_writer(files, out, opts, markers_schema, files_schema)
     if opts.angles:
         keyed = files.mapInArrow(
             _engines.session_keys_fn(opts),
-            "path string, content binary, subject string, session string",
+            _spark_schema(_engines.KEYED),
         ).where(F.col("session").isNotNull())
         target = _spark_arrow(angles_schema)
         rows = keyed.groupBy("subject", "session").applyInArrow(
@@ -120,6 +113,67 @@ def convert(spark, inputs: Sequence[str], out: str, opts: Optional[Options] = No
         angle_errors.write.mode("overwrite").parquet(os.path.join(out, "angles_errors"))
         summary.angles_failed = angle_errors.count()
         rows.unpersist()
+    return summary
+
+
+def _convert_map_side(files, out: str, opts: Options, files_schema: pa.Schema) -> Summary:
+    """One ``mapInArrow`` pass: each task converts its files, writes their marker rows
+    (named by run, partition and batch, so a retried task replaces its files) and gives
+    back the per-file rows, which the driver writes as ``recordings`` and ``errors``."""
+    import uuid
+
+    run = uuid.uuid4().hex
+    _engines.clear(out, "markers")
+
+    def convert_and_write(batches):
+        from pyspark import TaskContext
+
+        part = TaskContext.get().partitionId()
+        for i, b in enumerate(batches):
+            markers, per_file = _engines.convert(b, opts)
+            _engines.write_markers(markers, out, f"{run}-{part:06d}-{i:04d}")
+            yield per_file
+
+    table = files.mapInArrow(
+        _cast(convert_and_write, files_schema), _spark_schema(files_schema)
+    ).toArrow()
+    ok, bad = _engines.split_files(table)
+    _engines.write_small(ok, out, "recordings")
+    _engines.write_small(bad, out, "errors")
+    return Summary(converted=ok.num_rows, failed=bad.num_rows)
+
+
+def _convert_spark_writer(
+    files, out: str, opts: Options, markers_schema: pa.Schema, files_schema: pa.Schema
+) -> Summary:
+    """The marker rows through Spark's Parquet writer (``partitionBy``), then a second pass
+    for the per-file rows (``mapInArrow`` has one output)."""
+    from pyspark import StorageLevel
+    from pyspark.sql import functions as F
+
+    def markers(batches):
+        for b in batches:
+            yield from _engines.convert(b, opts)[0].to_batches()
+
+    def per_file_rows(batches):
+        for b in batches:
+            yield _engines.convert(b, opts)[1]
+
+    (
+        files.mapInArrow(_cast(markers, markers_schema), _spark_schema(markers_schema))
+        .write.mode("overwrite")
+        .partitionBy(*PARTITION)
+        .parquet(os.path.join(out, "markers"))
+    )
+    per_file = files.mapInArrow(
+        _cast(per_file_rows, files_schema), _spark_schema(files_schema)
+    ).persist(StorageLevel.MEMORY_AND_DISK)
+    ok = per_file.where(F.col("error").isNull()).drop("error")
+    bad = per_file.where(F.col("error").isNotNull()).select("path", F.col("error").alias("message"))
+    ok.write.mode("overwrite").parquet(os.path.join(out, "recordings"))
+    bad.write.mode("overwrite").parquet(os.path.join(out, "errors"))
+    summary = Summary(converted=ok.count(), failed=bad.count())
+    per_file.unpersist()
     return summary
 
 
@@ -147,13 +201,19 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             default=None,
             help="Spark master (default: spark-submit's when run by it, else local[2])",
         )
+        c.add_argument(
+            "--writer",
+            default="freexo",
+            choices=WRITERS,
+            help="who writes the marker rows: each task (freexo, default) or Spark's writer",
+        )
 
     args = _engines.parser("spark", extra).parse_args(argv)
     # Under spark-submit the JVM is already up (and its master set): keep it.
     under_submit = "PYSPARK_GATEWAY_PORT" in os.environ
     spark = session(args.master or (None if under_submit else "local[2]"))
     try:
-        summary = convert(spark, args.inputs, args.out, _engines.options(args))
+        summary = convert(spark, args.inputs, args.out, _engines.options(args), args.writer)
     finally:
         spark.stop()
     return _engines.report(summary)

@@ -584,44 +584,31 @@ fn map_step<T: Send>(
         .map_err(py_err)
 }
 
-/// engine_markers(paths, contents, *, markers=None, motive_up="y") -> pyarrow.Table
+/// engine_convert(paths, contents, *, markers=None, motive_up="y") -> (pyarrow.Table, pyarrow.RecordBatch)
 ///
-/// The map step of the Spark and Ray conversions: the marker rows of every file that
-/// converts, with its `path` (the source: with `frame` and `marker` a row's unique key) and
-/// its `subject` and `trial` partition values (those of `freexo convert --partition`); files
-/// that fail give no row (see `engine_files`).
+/// The map step of the Spark and Ray conversions, each file parsed once. First the marker
+/// rows of every file that converts, with its `path` (the source: with `frame` and `marker` a
+/// row's unique key) and its `subject` and `trial` partition values (those of `freexo convert
+/// --partition`); `path`, `subject` and `trial` are dictionary-encoded. Then one row per file:
+/// what `freexo convert` keeps in a marker file's metadata (path, sha256, format, rate, units,
+/// first frame, subject, trial, labels, events, warnings) and `error`, the message `freexo
+/// convert` reports for a file that fails (null when it converts; such a file has no marker
+/// row). Files that are not recordings by their first bytes give neither.
 #[pyfunction]
 #[pyo3(signature = (paths, contents, *, markers=None, motive_up="y"))]
-fn engine_markers(
+fn engine_convert(
     py: Python<'_>,
     paths: PyArray,
     contents: PyArray,
     markers: Option<&str>,
     motive_up: &str,
-) -> PyResult<Py<PyAny>> {
+) -> PyResult<(Py<PyAny>, Py<PyAny>)> {
     let settings = settings(markers, motive_up)?;
-    let batches = map_step(py, paths, contents, &settings, engine::markers_batches)?;
-    to_pyarrow(py, freexo_pipeline::schema::engine_markers(), batches)
-}
-
-/// engine_files(paths, contents, *, markers=None, motive_up="y") -> pyarrow.RecordBatch
-///
-/// One row per file of the Spark and Ray conversions: what `freexo convert` keeps in a marker
-/// file's metadata (path, sha256, format, rate, units, first frame, subject, trial, labels,
-/// events, warnings) and `error`, the message `freexo convert` reports for a file that fails
-/// (null when it converts).
-#[pyfunction]
-#[pyo3(signature = (paths, contents, *, markers=None, motive_up="y"))]
-fn engine_files(
-    py: Python<'_>,
-    paths: PyArray,
-    contents: PyArray,
-    markers: Option<&str>,
-    motive_up: &str,
-) -> PyResult<Py<PyAny>> {
-    let settings = settings(markers, motive_up)?;
-    let batch = map_step(py, paths, contents, &settings, engine::files_batch)?;
-    Ok(PyRecordBatch::new(batch).into_pyarrow(py)?.unbind())
+    let (markers, files) = map_step(py, paths, contents, &settings, engine::convert_batches)?;
+    Ok((
+        to_pyarrow(py, freexo_pipeline::schema::engine_markers(), markers)?,
+        PyRecordBatch::new(files).into_pyarrow(py)?.unbind(),
+    ))
 }
 
 /// engine_session_keys(paths, contents, *, motive_up="y") -> pyarrow.RecordBatch
@@ -687,8 +674,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(read_rigid_bodies, m)?)?;
     m.add_function(wrap_pyfunction!(angles, m)?)?;
     m.add_function(wrap_pyfunction!(ik, m)?)?;
-    m.add_function(wrap_pyfunction!(engine_markers, m)?)?;
-    m.add_function(wrap_pyfunction!(engine_files, m)?)?;
+    m.add_function(wrap_pyfunction!(engine_convert, m)?)?;
     m.add_function(wrap_pyfunction!(engine_session_keys, m)?)?;
     m.add_function(wrap_pyfunction!(engine_angles, m)?)?;
     m.add_function(wrap_pyfunction!(version, m)?)?;

@@ -162,18 +162,41 @@ def check_angles(engine_out: Path, ref_out: Path, report, convert_report):
     return n
 
 
+def convert_twice(convert, out: Path):
+    """`convert(inputs, out, angles)` of the synthetic sample, then of all inputs into the
+    same folder: the output must be the second run's alone (the checks compare it row for
+    row with the CLI's, so a file left by the first run fails them)."""
+    if SYNTHETIC.is_dir():
+        convert([SYNTHETIC], out)
+    return convert(inputs(), out)
+
+
 def test_markers_equal_convert_partition(run):
-    out, ref, reports, summary = run
+    out, ref, reports, summary, writer = run
     assert check_markers(out, ref) > 0
 
 
+def test_marker_files_have_the_writers_types(run):
+    """The map-side writer (`freexo`) writes the CLI's column types (frame u32, marker a
+    dictionary); Spark's own writer has no unsigned or dictionary type."""
+    out, ref, reports, summary, writer = run
+    cli = pq.read_schema(next((ref / "convert" / "markers").rglob("*.parquet")))
+    ours = pq.read_schema(next((out / "markers").rglob("*.parquet")))
+    assert "subject" not in ours.names and "trial" not in ours.names
+    for name in cli.names:
+        want = cli.field(name).type
+        if writer == "spark":
+            want = {"frame": pa.int64(), "marker": pa.string()}.get(name, want)
+        assert ours.field(name).type == want, (name, ours.field(name).type, want)
+
+
 def test_recordings_and_errors(run):
-    out, ref, reports, summary = run
+    out, ref, reports, summary, writer = run
     n_ok, n_failed = check_recordings_and_errors(out, reports["convert"])
     assert (summary.converted, summary.failed) == (n_ok, n_failed)
     assert n_failed >= 1 and summary.exit_code() == 1
 
 
 def test_angles_equal_freexo_angles(run):
-    out, ref, reports, summary = run
+    out, ref, reports, summary, writer = run
     assert check_angles(out, ref, reports["angles"], reports["convert"]) > 0

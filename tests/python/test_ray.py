@@ -1,6 +1,6 @@
-"""freexo.ray locally (2 CPUs, one ray.init for the module): the real set and the synthetic
-sample converted with --angles, against `freexo convert --partition` and `freexo angles` of
-the same files (see engine_checks.py)."""
+"""freexo.ray locally (2 CPUs, one ray.init for the module): the synthetic sample converted
+with --angles, then the real set and the synthetic sample into the same folder, against
+`freexo convert --partition` and `freexo angles` of the same files (see engine_checks.py)."""
 import time
 
 import pytest
@@ -9,6 +9,7 @@ ray = pytest.importorskip("ray", reason="ray: run scripts/setup.sh")
 import engine_checks as ec  # noqa: E402
 from engine_checks import (  # noqa: E402,F401  (the tests, run with this module's `run`)
     test_angles_equal_freexo_angles,
+    test_marker_files_have_the_writers_types,
     test_markers_equal_convert_partition,
     test_recordings_and_errors,
 )
@@ -25,9 +26,12 @@ def run(tmp_path_factory):
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
     t1 = time.perf_counter()
     try:
-        summary = fray.convert([str(p) for p in ec.inputs()], str(out), Options(angles=True))
+        summary = ec.convert_twice(
+            lambda inputs, out: fray.convert([str(p) for p in inputs], str(out), Options(angles=True)),
+            out,
+        )
     finally:
         ray.shutdown()
     t2 = time.perf_counter()
-    print(f"\nray: init {t1 - t0:.1f} s, convert + angles {t2 - t1:.1f} s")
-    return out, ref, reports, summary
+    print(f"\nray: init {t1 - t0:.1f} s, convert + angles twice {t2 - t1:.1f} s")
+    return out, ref, reports, summary, "freexo"

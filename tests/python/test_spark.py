@@ -1,6 +1,7 @@
-"""freexo.spark in local mode (local[2], one SparkSession for the module): the real set and
-the synthetic sample converted with --angles, against `freexo convert --partition` and
-`freexo angles` of the same files (see engine_checks.py)."""
+"""freexo.spark in local mode (local[2], one SparkSession for the module), once per marker
+writer: the synthetic sample converted with --angles, then the real set and the synthetic
+sample into the same folder, against `freexo convert --partition` and `freexo angles` of the
+same files (see engine_checks.py)."""
 import time
 
 import pytest
@@ -9,6 +10,7 @@ pytest.importorskip("pyspark", reason="pyspark: run scripts/setup.sh")
 import engine_checks as ec  # noqa: E402
 from engine_checks import (  # noqa: E402,F401  (the tests, run with this module's `run`)
     test_angles_equal_freexo_angles,
+    test_marker_files_have_the_writers_types,
     test_markers_equal_convert_partition,
     test_recordings_and_errors,
 )
@@ -17,17 +19,30 @@ from freexo._engines import Options  # noqa: E402
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory):
+def reference(tmp_path_factory):
     ref = tmp_path_factory.mktemp("cli")
-    reports = ec.cli_reference(ref)
-    out = tmp_path_factory.mktemp("spark")
+    return ref, ec.cli_reference(ref)
+
+
+@pytest.fixture(scope="module")
+def spark():
     t0 = time.perf_counter()
-    spark = fspark.session("local[2]")
-    t1 = time.perf_counter()
-    try:
-        summary = fspark.convert(spark, [str(p) for p in ec.inputs()], str(out), Options(angles=True))
-    finally:
-        spark.stop()
-    t2 = time.perf_counter()
-    print(f"\nspark: session {t1 - t0:.1f} s, convert + angles {t2 - t1:.1f} s")
-    return out, ref, reports, summary
+    session = fspark.session("local[2]")
+    print(f"\nspark: session {time.perf_counter() - t0:.1f} s")
+    yield session
+    session.stop()
+
+
+@pytest.fixture(scope="module", params=fspark.WRITERS)
+def run(request, spark, reference, tmp_path_factory):
+    ref, reports = reference
+    out = tmp_path_factory.mktemp(f"spark-{request.param}")
+
+    def convert(inputs, out):
+        opts = Options(angles=True)
+        return fspark.convert(spark, [str(p) for p in inputs], str(out), opts, request.param)
+
+    t0 = time.perf_counter()
+    summary = ec.convert_twice(convert, out)
+    print(f"\nspark ({request.param} writer): convert + angles twice {time.perf_counter() - t0:.1f} s")
+    return out, ref, reports, summary, request.param
