@@ -111,6 +111,12 @@ def schemas():
     return markers.schema, files.schema, _native.engine_angles(*empty).schema
 
 
+def output(out: str) -> str:
+    """``out`` as the tasks must see it: a URI unchanged, a local path made absolute on the
+    driver (a worker's current directory need not be the driver's)."""
+    return out if "://" in out else os.path.abspath(out)
+
+
 def filesystem(out: str):
     """(pyarrow filesystem, root path) of ``out``: a local path or any URI pyarrow knows
     (``s3://…``, ``gs://…``, ``hdfs://…``, ``abfs://…``); Hadoop's ``s3a://`` and ``s3n://``

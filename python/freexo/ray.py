@@ -116,6 +116,7 @@ def convert(
     import ray.data
 
     opts = opts or Options()
+    out = _engines.output(out)
     files = ray.data.read_binary_files(
         [os.path.abspath(p) for p in inputs], include_paths=True, override_num_blocks=_blocks(blocks)
     )

@@ -79,6 +79,7 @@ def convert(
     from pyspark.sql import functions as F
 
     opts = opts or Options()
+    out = _engines.output(out)
     markers_schema, files_schema, angles_schema = _engines.schemas()
     files = (
         spark.read.format("binaryFile")
