@@ -123,12 +123,8 @@ def filesystem(out: str):
     name the same objects as ``s3://``."""
     import pyarrow.fs as pafs
 
-    scheme, sep, rest = out.partition("://")
-    if not sep:
-        return pafs.FileSystem.from_uri(os.path.abspath(out))
-    if scheme in ("s3a", "s3n"):
-        out = f"s3://{rest}"
-    return pafs.FileSystem.from_uri(out)
+    scheme, _, rest = output(out).partition("://")
+    return pafs.FileSystem.from_uri(f"s3://{rest}" if scheme in ("s3a", "s3n") else output(out))
 
 
 def clear(out: str, name: str) -> None:
@@ -175,7 +171,8 @@ def write_small(table: pa.Table, out: str, name: str) -> None:
 
 
 def split_files(files: pa.Table):
-    """The per-file rows as (``recordings``, ``errors``) tables."""
+    """Rows with an ``error`` column (per-file or angles rows) as (the good rows without it,
+    the failures as path, message): the ``recordings`` and ``errors`` tables."""
     ok = files.filter(pc.is_null(files["error"])).drop_columns(["error"])
     bad = files.filter(pc.is_valid(files["error"])).select(["path", "error"])
     return ok, bad.rename_columns(["path", "message"])

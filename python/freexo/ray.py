@@ -73,20 +73,6 @@ class _ConvertSink:
     def on_write_complete(self, write_result) -> None:
         self.files = list(write_result.write_returns)
 
-    def on_write_failed(self, error: Exception) -> None:
-        pass
-
-    def get_name(self) -> str:
-        return "FreexoConvert"
-
-    @property
-    def supports_distributed_writes(self) -> bool:
-        return True
-
-    @property
-    def min_rows_per_write(self):
-        return None
-
 
 def _sink(out: str, opts: Options):
     """A :class:`_ConvertSink` that is a ``ray.data.Datasink``."""
@@ -134,13 +120,10 @@ def convert(
             lambda t: _engines.angles_table(t.select(["path", "content"]), opts),
             batch_format="pyarrow",
         )
-        t = pa.concat_tables(ray.get(rows.to_arrow_refs()))
-        good = t.filter(pc.is_null(t["error"])).drop_columns(["error"])
+        good, errs = _engines.split_files(pa.concat_tables(ray.get(rows.to_arrow_refs())))
         ray.data.from_arrow(good).write_parquet(
             os.path.join(out, "angles"), partition_cols=PARTITION, mode="overwrite"
         )
-        errs = t.filter(pc.is_valid(t["error"])).select(["path", "error"])
-        errs = errs.rename_columns(["path", "message"])
         _engines.write_small(errs, out, "angles_errors")
         summary.angles_failed = errs.num_rows
     return summary
