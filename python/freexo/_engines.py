@@ -111,20 +111,68 @@ def schemas():
     return markers.schema, files.schema, _native.engine_angles(*empty).schema
 
 
-def output(out: str) -> str:
-    """``out`` as the tasks must see it: a URI unchanged, a local path made absolute on the
-    driver (a worker's current directory need not be the driver's)."""
-    return out if "://" in out else os.path.abspath(out)
+def task_path(path: str) -> str:
+    """An input or output ``path`` as the tasks must see it: a URI (``s3a://…``) unchanged, a
+    local path made absolute on the driver (a worker's current directory need not be the
+    driver's)."""
+    return path if "://" in path else os.path.abspath(path)
 
 
-def filesystem(out: str):
-    """(pyarrow filesystem, root path) of ``out``: a local path or any URI pyarrow knows
-    (``s3://…``, ``gs://…``, ``hdfs://…``, ``abfs://…``); Hadoop's ``s3a://`` and ``s3n://``
-    name the same objects as ``s3://``."""
+def filesystem(path: str):
+    """(pyarrow filesystem, the path in it) of ``path``: a local path or any URI pyarrow
+    knows (``s3://…``, ``gs://…``, ``hdfs://…``, ``abfs://…``); Hadoop's ``s3a://`` and
+    ``s3n://`` name the same objects as ``s3://``."""
     import pyarrow.fs as pafs
 
-    scheme, _, rest = output(out).partition("://")
-    return pafs.FileSystem.from_uri(f"s3://{rest}" if scheme in ("s3a", "s3n") else output(out))
+    scheme, _, rest = task_path(path).partition("://")
+    return pafs.FileSystem.from_uri(f"s3://{rest}" if scheme in ("s3a", "s3n") else task_path(path))
+
+
+def read(paths: pa.Array):
+    """Map-side reader: the files an engine listed, by their ``path`` (as Spark's
+    ``binaryFile`` names them), read by the task. A ``file:`` path is read as the local file
+    it names, literally (Spark does not percent-encode it); any other URI (``s3a://…``,
+    ``hdfs://…``, …) through pyarrow's filesystem of its folder (:func:`filesystem`,
+    resolved once per folder). Returns (the (path, content) batch of the files read, in
+    order; the per-file rows (:func:`schemas`) of the files that could not be read: their
+    path and the reader's message as ``error``), so one unreadable file fails only itself."""
+    read_paths, contents, failed = [], [], []
+    for path in paths.to_pylist():
+        try:
+            contents.append(_read_one(path))
+            read_paths.append(path)
+        except (OSError, pa.ArrowException) as e:
+            failed.append((path, f"cannot read: {e}"))
+    files = pa.RecordBatch.from_arrays(
+        [pa.array(read_paths, pa.string()), pa.array(contents, pa.binary())], names=["path", "content"]
+    )
+    return files, error_rows(failed)
+
+
+def _read_one(path: str) -> bytes:
+    if path.startswith("file:"):
+        with open("/" + path[len("file:"):].lstrip("/"), "rb") as f:
+            return f.read()
+    folder, _, name = path.rpartition("/")
+    fs, root = _folder_filesystem(folder)
+    with fs.open_input_stream(f"{root}/{name}") as f:
+        return f.read()
+
+
+@functools.lru_cache(maxsize=64)
+def _folder_filesystem(folder: str):
+    return filesystem(folder)
+
+
+def error_rows(failed) -> pa.RecordBatch:
+    """Per-file rows (:func:`schemas`) of files that failed before the Rust map step:
+    (path, message) pairs as path and ``error``, every other column null."""
+    schema = schemas()[1]
+    n = len(failed)
+    given = {"path": [p for p, _ in failed], "error": [m for _, m in failed]}
+    return pa.RecordBatch.from_arrays(
+        [pa.array(given.get(f.name, [None] * n), f.type) for f in schema], schema=schema
+    )
 
 
 def clear(out: str, name: str) -> None:

@@ -94,20 +94,32 @@ def _blocks(override: Optional[int]) -> int:
 def convert(
     inputs: Sequence[str], out: str, opts: Optional[Options] = None, blocks: Optional[int] = None
 ) -> Summary:
-    """Converts the recordings under ``inputs`` into ``out`` (see :mod:`freexo._engines`) on
-    the running Ray cluster (``ray.init`` first), in ``blocks`` read tasks (default: twice
-    the cluster's CPUs); returns how many files converted and failed."""
+    """Converts the recordings under ``inputs`` (local paths or URIs) into ``out`` (see
+    :mod:`freexo._engines`) on the running Ray cluster (``ray.init`` first), in ``blocks``
+    read tasks (default: twice the cluster's CPUs); returns how many files converted and
+    failed."""
     _engines.check_workers_can_import()
     import ray
     import ray.data
 
     opts = opts or Options()
-    out = _engines.output(out)
-    files = ray.data.read_binary_files(
-        [os.path.abspath(p) for p in inputs], include_paths=True, override_num_blocks=_blocks(blocks)
-    )
+    out = _engines.task_path(out)
+
+    def files():
+        return ray.data.read_binary_files(
+            [_engines.task_path(p) for p in inputs], include_paths=True, override_num_blocks=_blocks(blocks)
+        )
+
+    conversion = files()
+    # This dataset's own copy of the DataContext (not the user's): its plan is one fused
+    # operator (ReadBinary->Write), so Ray's per-operator resource reservation, meant to keep
+    # the operators of a pipeline from starving each other, only held its second task back
+    # until the first had finished (measured in docs/cluster.md#throughput). Ray documents
+    # the switch as historical: if it goes, this line does nothing and the run is as slow
+    # as Ray's default.
+    conversion.context.op_resource_reservation_enabled = False
     sink = _sink(out, opts)
-    files.write_datasink(sink)
+    conversion.write_datasink(sink)
     ok, bad = _engines.split_files(
         pa.concat_tables([pa.Table.from_batches([], schema=_engines.schemas()[1]), *sink.files])
     )
@@ -115,7 +127,7 @@ def convert(
     _engines.write_small(bad, out, "errors")
     summary = Summary(converted=ok.num_rows, failed=bad.num_rows)
     if opts.angles:
-        keyed = files.map_batches(_keyed(opts), batch_format="pyarrow", batch_size=None)
+        keyed = files().map_batches(_keyed(opts), batch_format="pyarrow", batch_size=None)
         rows = keyed.groupby(["subject", "session"]).map_groups(
             lambda t: _engines.angles_table(t.select(["path", "content"]), opts),
             batch_format="pyarrow",

@@ -2,13 +2,14 @@
 
     python -m freexo.spark convert INPUT... -o OUT [--master local[2]] [--writer freexo|spark] [--angles]
 
-or, from a job that has a session, :func:`convert`. Files are read with Spark's
-``binaryFile`` source (recursive; every file, recognised by content as ``freexo convert``
-does: other files are ignored) and converted per partition with ``mapInArrow``, each file
-parsed once. By default (``--writer freexo``) each task writes its marker rows with pyarrow's
-dataset writer (the CLI's column types and Parquet settings) and returns the per-file rows,
-which the driver writes as ``recordings`` and ``errors``. With ``--writer spark`` Spark's own
-Parquet writer writes the marker rows (its commit protocol, any Hadoop filesystem) and a
+or, from a job that has a session, :func:`convert`. Spark's ``binaryFile`` source lists the
+files (recursive; every file, recognised by content as ``freexo convert`` does: other files
+are ignored) and splits them into tasks; each partition is converted with ``mapInArrow``,
+each file parsed once. By default (``--writer freexo``) each task reads its files and writes
+its marker rows itself, through pyarrow's filesystems (the CLI's column types and Parquet
+settings), and returns the per-file rows, which the driver writes as ``recordings`` and
+``errors``. With ``--writer spark`` Spark does the I/O: ``binaryFile`` reads the bytes, Spark's
+own Parquet writer writes the marker rows (its commit protocol, any Hadoop filesystem) and a
 second pass gives the per-file rows; Spark has no unsigned or dictionary type, so there
 ``frame`` is a 64-bit integer (u32 in ``freexo convert``'s files) and ``marker`` a plain
 string, with the same values. The layout is in :mod:`freexo._engines`. One corrupt file never
@@ -58,20 +59,23 @@ def _cast(fn, schema: pa.Schema):
     return wrapped
 
 
-#: Who writes the marker rows: ``"freexo"`` (the default: each task writes its rows with
+#: Who reads the files and writes the marker rows: ``"freexo"`` (the default: each task
+#: reads its files with :func:`freexo._engines.read` and writes its rows with
 #: :func:`freexo._engines.write_markers`, the files and types of ``freexo convert
-#: --partition``, each file parsed once) or ``"spark"`` (Spark's own Parquet writer, through
-#: its commit protocol and any Hadoop filesystem; ``frame`` int64, ``marker`` plain; each file
-#: parsed twice). Measured side by side in docs/cluster.md#throughput.
+#: --partition``, each file parsed once) or ``"spark"`` (``binaryFile`` reads the bytes and
+#: Spark's own Parquet writer writes, through its commit protocol and any Hadoop filesystem;
+#: ``frame`` int64, ``marker`` plain; each file parsed twice). Measured side by side in
+#: docs/cluster.md#throughput.
 WRITERS = ("freexo", "spark")
 
 
 def convert(
     spark, inputs: Sequence[str], out: str, opts: Optional[Options] = None, writer: str = "freexo"
 ) -> Summary:
-    """Converts the recordings under ``inputs`` into ``out`` (see :mod:`freexo._engines`)
-    with the given SparkSession, the marker rows written by ``writer`` (:data:`WRITERS`);
-    returns how many files converted and failed."""
+    """Converts the recordings under ``inputs`` (local paths or URIs: ``s3a://…``,
+    ``file:///…``) into ``out`` (see :mod:`freexo._engines`) with the given SparkSession, the
+    files read and the marker rows written by ``writer`` (:data:`WRITERS`); returns how many
+    files converted and failed."""
     _engines.check_workers_can_import()
     if writer not in WRITERS:
         raise ValueError(f"writer: {writer!r} is not one of {', '.join(WRITERS)}")
@@ -79,16 +83,17 @@ def convert(
     from pyspark.sql import functions as F
 
     opts = opts or Options()
-    out = _engines.output(out)
+    out = _engines.task_path(out)
     markers_schema, files_schema, angles_schema = _engines.schemas()
-    files = (
+    listing = (
         spark.read.format("binaryFile")
         .option("recursiveFileLookup", "true")
-        .load([os.path.abspath(p) for p in inputs])
-        .select("path", "content")
+        .load([_engines.task_path(p) for p in inputs])
     )
+    files = listing.select("path", "content")
     if writer == "freexo":
-        summary = _convert_map_side(files, out, opts, files_schema)
+        # The tasks read the bytes themselves: without `content`, binaryFile only lists.
+        summary = _convert_map_side(listing.select("path"), out, opts, files_schema)
     else:
         summary = _convert_spark_writer(files, out, opts, markers_schema, files_schema)
     if opts.angles:
@@ -117,10 +122,12 @@ def convert(
     return summary
 
 
-def _convert_map_side(files, out: str, opts: Options, files_schema: pa.Schema) -> Summary:
-    """One ``mapInArrow`` pass: each task converts its files, writes their marker rows
-    (named by run, partition and batch, so a retried task replaces its files) and gives
-    back the per-file rows, which the driver writes as ``recordings`` and ``errors``."""
+def _convert_map_side(paths, out: str, opts: Options, files_schema: pa.Schema) -> Summary:
+    """One ``mapInArrow`` pass over binaryFile's listing (``path`` only, so the JVM reads no
+    file): each task reads its files (:func:`freexo._engines.read`), converts them, writes
+    their marker rows (named by run, partition and batch, so a retried task replaces its
+    files) and gives back the per-file rows, which the driver writes as ``recordings`` and
+    ``errors``."""
     import uuid
 
     run = uuid.uuid4().hex
@@ -131,11 +138,13 @@ def _convert_map_side(files, out: str, opts: Options, files_schema: pa.Schema) -
 
         part = TaskContext.get().partitionId()
         for i, b in enumerate(batches):
-            markers, per_file = _engines.convert(b, opts)
+            files, unread = _engines.read(b.column("path"))
+            markers, per_file = _engines.convert(files, opts)
             _engines.write_markers(markers, out, f"{run}-{part:06d}-{i:04d}")
             yield per_file
+            yield unread
 
-    table = files.mapInArrow(
+    table = paths.mapInArrow(
         _cast(convert_and_write, files_schema), _spark_schema(files_schema)
     ).toArrow()
     ok, bad = _engines.split_files(table)
@@ -206,7 +215,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             "--writer",
             default="freexo",
             choices=WRITERS,
-            help="who writes the marker rows: each task (freexo, default) or Spark's writer",
+            help="who reads the files and writes the marker rows: each task through pyarrow "
+            "(freexo, default) or Spark (binaryFile's bytes, Spark's Parquet writer)",
         )
 
     args = _engines.parser("spark", extra).parse_args(argv)

@@ -163,11 +163,14 @@ def check_angles(engine_out: Path, ref_out: Path, report, convert_report):
 
 
 def convert_twice(convert, out: Path):
-    """`convert(inputs, out, angles)` of the synthetic sample, then of all inputs into the
-    same folder: the output must be the second run's alone (the checks compare it row for
-    row with the CLI's, so a file left by the first run fails them)."""
+    """`convert(inputs, out)` of the synthetic sample named by a `file://` URI (inputs may be
+    URIs), then of all inputs by plain path into the same folder: the output must be the
+    second run's alone (the checks compare it row for row with the CLI's, so a file left by
+    the first run fails them)."""
     if SYNTHETIC.is_dir():
-        convert([SYNTHETIC], out)
+        first = convert([SYNTHETIC.as_uri()], out)
+        n = sum(1 for p in SYNTHETIC.rglob("*") if p.suffix in (".c3d", ".trc", ".csv"))
+        assert (first.converted, first.failed) == (n, 0), first
     return convert(inputs(), out)
 
 

@@ -154,6 +154,39 @@ def test_engines_refuse_a_directory_whose_freexo_so_would_shadow_the_package(tmp
             convert(str(tmp_path / "out"))
     assert not (tmp_path / "out").exists()
 
+def test_engine_tasks_read_their_files_by_the_engines_paths(tmp_path):
+    """The map-side reader of Spark's default route: a `file:` path is read literally (Spark
+    does not percent-encode it), a URI through pyarrow's filesystem of its folder, and a
+    file that cannot be read becomes its own per-file error row, not a failed task."""
+    from freexo import _engines
+
+    weird = tmp_path / "a b%20c#d.c3d"
+    weird.write_bytes(b"local bytes")
+    fs, root = _engines._folder_filesystem("mock:///study")  # the one the reader will use
+    fs.create_dir(root)
+    with fs.open_output_stream(f"{root}/s1.c3d") as f:
+        f.write(b"remote bytes")
+    paths = ["file:" + str(weird), "mock:///study/s1.c3d", "file:" + str(tmp_path / "gone.c3d"),
+             "mock:///study/gone.c3d"]
+    files, unread = _engines.read(pa.array(paths))
+    assert files.to_pydict() == {"path": paths[:2], "content": [b"local bytes", b"remote bytes"]}
+    assert unread.schema == _engines.schemas()[1]
+    rows = unread.to_pylist()
+    assert [r["path"] for r in rows] == paths[2:]
+    assert all(r["error"].startswith("cannot read: ") for r in rows), rows
+    assert "gone.c3d" in rows[0]["error"]
+    assert all(v is None for r in rows for k, v in r.items() if k not in ("path", "error"))
+
+
+def test_engine_paths_keep_uris_and_make_local_paths_absolute(tmp_path, monkeypatch):
+    from freexo import _engines
+
+    monkeypatch.chdir(tmp_path)
+    assert _engines.task_path("s3a://bucket/study") == "s3a://bucket/study"
+    assert _engines.task_path("file:///data/study") == "file:///data/study"
+    assert _engines.task_path("study") == str(tmp_path / "study")
+
+
 def test_tables_go_to_duckdb_without_pandas():
     duckdb = pytest.importorskip("duckdb")
     t = freexo.read(SESSION2 / "session2_touch_head.c3d")

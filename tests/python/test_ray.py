@@ -6,6 +6,7 @@ import time
 import pytest
 
 ray = pytest.importorskip("ray", reason="ray: run scripts/setup.sh")
+import ray.data  # noqa: E402
 import engine_checks as ec  # noqa: E402
 from engine_checks import (  # noqa: E402,F401  (the tests, run with this module's `run`)
     test_angles_equal_freexo_angles,
@@ -26,10 +27,14 @@ def run(tmp_path_factory):
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
     t1 = time.perf_counter()
     try:
+        context = ray.data.DataContext.get_current()
+        before = vars(context).copy()
         summary = ec.convert_twice(
             lambda inputs, out: fray.convert([str(p) for p in inputs], str(out), Options(angles=True)),
             out,
         )
+        # freexo tunes its own datasets' copies of the context, never the user's.
+        assert vars(context) == before
     finally:
         ray.shutdown()
     t2 = time.perf_counter()
