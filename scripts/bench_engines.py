@@ -154,9 +154,14 @@ def main():
         rows.append((name, RUNNERS[name][0], start, first, warming, steady, n_ok))
     report = work / "out-cli" / "convert-report.json"
     frames = json.loads(report.read_text())["frames"] if report.is_file() else None
-    cli = next((statistics.median(r[5]) for r in rows if r[0] == "cli"), None)
-    med = lambda ts: statistics.median(ts) if ts else float("nan")  # noqa: E731
-    x = lambda t: f"{t / cli:6.2f}x" if cli else "      -"  # noqa: E731
+    cli = next((statistics.median(steady) for name, *_, steady, _ in rows if name == "cli"), None)
+
+    def med(ts):
+        return statistics.median(ts) if ts else float("nan")
+
+    def x(t):
+        return f"{t / cli:6.2f}x" if cli else "      -"
+
     print()
     print(
         f"{'engine':<18} {'start-up s':>10} {'1st run s':>9} {'warming s':>9} {'steady s':>8}"

@@ -124,8 +124,9 @@ def filesystem(path: str):
     ``s3n://`` name the same objects as ``s3://``."""
     import pyarrow.fs as pafs
 
-    scheme, _, rest = task_path(path).partition("://")
-    return pafs.FileSystem.from_uri(f"s3://{rest}" if scheme in ("s3a", "s3n") else task_path(path))
+    path = task_path(path)
+    scheme, _, rest = path.partition("://")
+    return pafs.FileSystem.from_uri(f"s3://{rest}" if scheme in ("s3a", "s3n") else path)
 
 
 def read(paths: pa.Array):

@@ -154,6 +154,7 @@ def test_engines_refuse_a_directory_whose_freexo_so_would_shadow_the_package(tmp
             convert(str(tmp_path / "out"))
     assert not (tmp_path / "out").exists()
 
+
 def test_engine_tasks_read_their_files_by_the_engines_paths(tmp_path):
     """The map-side reader of Spark's default route: a `file:` path is read literally (Spark
     does not percent-encode it), a URI through pyarrow's filesystem of its folder, and a
