@@ -10,11 +10,14 @@
 //!   model's domain), each with its largest error against the exact prediction;
 //! - the CTPPG-IK solve alone, on the tick's own targets and warm starts.
 //!
-//! Per-call percentiles over 10 000 ticks use the wall clock (`Instant`, ~20 ns per read; the
-//! thread CPU clock costs a system call per read), so they include preemption by other
-//! processes; the criterion figures that follow use the thread CPU clock
-//! (`core/benches/support`). Run:
-//! `cargo bench -p freexo-fmu --bench tick -- --warm-up-time 1 --measurement-time 3`.
+//! Per-call percentiles (median, p99, p99.9, max) over [`TICKS`] = 100 000 ticks after
+//! [`WARM_UP`] = 200 untimed ones: the 10 s ADL trajectory played forwards, then backwards, and
+//! so on ([`row_of`]: continuous targets; the same drive as the C-ABI bench
+//! `scripts/fmu_cycle.py`, so the two are comparable). They use the wall clock (`Instant`,
+//! ~20 ns per read; the thread CPU clock costs a system call per read), so they include
+//! preemption by other processes: the p99.9 and the max are the machine's as much as the
+//! code's. The criterion figures that follow use the thread CPU clock (`core/benches/support`).
+//! Run: `cargo bench -p freexo-fmu --bench tick -- --warm-up-time 1 --measurement-time 3`.
 //!
 //! Instruction counts (independent of the machine's load): with `FREEXO_TICK_PROFILE=n` set,
 //! the bench only builds the controller, runs 200 warm-up ticks and then `n` ticks, prints the
@@ -35,6 +38,19 @@ use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 mod support;
 use support::ThreadCpu;
 
+/// Timed ticks of the percentile run.
+const TICKS: usize = 100_000;
+/// Untimed ticks before them (the first tick starts from the home pose).
+const WARM_UP: usize = 200;
+
+/// Row of tick `k` when `n` rows are played forwards, then backwards, and so on (0, 1, …, n − 1,
+/// n − 2, …, 1, 0, 1, …): `row_of` in `tests/c_importer/fmu_cycle.c`.
+fn row_of(k: usize, n: usize) -> usize {
+    let period = 2 * (n - 1);
+    let j = k % period;
+    if j < n { j } else { period - j }
+}
+
 fn controller() -> Controller {
     engine::default_controller().expect("default resources load")
 }
@@ -53,14 +69,28 @@ fn targets(duration_s: f64) -> Vec<TickInput> {
         .collect()
 }
 
-/// Median, p99 and max (µs) of per-call wall times (ns).
-fn summary(mut ns: Vec<f64>) -> (f64, f64, f64) {
-    ns.sort_by(f64::total_cmp);
-    let q = |p: f64| ns[((ns.len() - 1) as f64 * p).round() as usize] / 1000.0;
-    (q(0.5), q(0.99), q(1.0))
+/// Median, p99, p99.9 and max (µs) of per-call wall times (ns): the value at rank
+/// round((n − 1)·q) of the sorted times (as `report_times` in `tests/c_importer/fmu_cycle.c`).
+#[derive(Debug, Clone, Copy)]
+struct Summary {
+    median: f64,
+    p99: f64,
+    p999: f64,
+    max: f64,
 }
 
-fn time_each<T>(items: &[T], mut f: impl FnMut(&T)) -> (f64, f64, f64) {
+fn summary(mut ns: Vec<f64>) -> Summary {
+    ns.sort_by(f64::total_cmp);
+    let q = |p: f64| ns[((ns.len() - 1) as f64 * p).round() as usize] / 1000.0;
+    Summary {
+        median: q(0.5),
+        p99: q(0.99),
+        p999: q(0.999),
+        max: q(1.0),
+    }
+}
+
+fn time_each<T>(items: &[T], mut f: impl FnMut(&T)) -> Summary {
     let ns = items
         .iter()
         .map(|it| {
@@ -198,7 +228,10 @@ fn max_err(points: &[[f64; 2]], exact: &MlsSvrModel, f: impl Fn([f64; 2]) -> [f6
 }
 
 fn percentiles() {
-    let inputs = targets(10.0);
+    let rows = targets(10.0);
+    let inputs: Vec<TickInput> = (0..WARM_UP + TICKS)
+        .map(|k| rows[row_of(k, rows.len())])
+        .collect();
     let t_load = Instant::now();
     let mut c = controller();
     let load_ms = t_load.elapsed().as_secs_f64() * 1e3;
@@ -226,13 +259,13 @@ fn percentiles() {
         cert.exact_evaluations
     );
     // Warm up the caches and the solution (the first tick starts from the home pose).
-    for t in inputs.iter().take(200) {
+    for t in inputs.iter().take(WARM_UP) {
         c.tick(t).unwrap();
     }
-    let mut ns: Vec<f64> = Vec::with_capacity(inputs.len());
-    let mut iters: Vec<u32> = Vec::with_capacity(inputs.len());
-    let mut rec = Vec::with_capacity(inputs.len());
-    for t in &inputs[200..] {
+    let mut ns: Vec<f64> = Vec::with_capacity(TICKS);
+    let mut iters: Vec<u32> = Vec::with_capacity(TICKS);
+    let mut rec = Vec::with_capacity(TICKS);
+    for t in &inputs[WARM_UP..] {
         let q_start = c.theta_rad();
         let t0 = Instant::now();
         let o = black_box(c.tick(black_box(t))).unwrap();
@@ -246,7 +279,7 @@ fn percentiles() {
         });
     }
     iters.sort_unstable();
-    let (med, p99, max) = summary(ns);
+    let tick = summary(ns);
     let inside = rec
         .iter()
         .filter(|r| {
@@ -257,27 +290,36 @@ fn percentiles() {
         })
         .count();
     println!(
-        "tick (FK + girdle prediction + causal filter + CTPPG-IK, warm, ADL; FMU path): \
-         median {med:.2} us, p99 {p99:.2} us, max {max:.2} us over {} ticks; iterations median \
-         {}, p99 {}; {inside} of {} humerus inputs inside the certified box; real-time factor \
-         at the median {:.0}x",
+        "tick (FK + girdle prediction + causal filter + CTPPG-IK, warm, ADL forwards and \
+         backwards; FMU path): median {:.2} us, p99 {:.2} us, p99.9 {:.2} us, max {:.2} us over \
+         {} ticks after {WARM_UP}; iterations median {}, p99 {}, p99.9 {}, max {}; {inside} of \
+         {} humerus inputs inside the certified box; real-time factor at the median {:.0}x",
+        tick.median,
+        tick.p99,
+        tick.p999,
+        tick.max,
         rec.len(),
         iters[iters.len() / 2],
         iters[(iters.len() - 1) * 99 / 100],
+        iters[(iters.len() - 1) * 999 / 1000],
+        iters[iters.len() - 1],
         rec.len(),
-        1000.0 / med
+        1000.0 / tick.median
     );
 
     let model = c.predictor().clone();
     let h: Vec<[f64; 2]> = rec.iter().map(|r| r.humerus_rad).collect();
     let grid = dense_grid(cert.lo, cert.hi, 101);
-    let print = |name: &str, (med, p99, max): (f64, f64, f64), err: Option<(f64, f64)>| {
+    let print = |name: &str, t: Summary, err: Option<(f64, f64)>| {
         let e = err.map_or(String::new(), |(a, g)| {
             format!(
                 "; max |error| vs exact {a:.2e} rad on the ADL inputs, {g:.2e} on a 101x101 grid"
             )
         });
-        println!("  {name}: median {med:.3} us, p99 {p99:.3} us, max {max:.2} us{e}");
+        println!(
+            "  {name}: median {:.3} us, p99 {:.3} us, p99.9 {:.3} us, max {:.2} us{e}",
+            t.median, t.p99, t.p999, t.max
+        );
     };
     println!("prediction alone on the tick's {} humerus inputs:", h.len());
     print(

@@ -14,6 +14,7 @@
 //! - the inputs set before `do_step` are held for all its ticks (zero-order hold); what the
 //!   model does in a tick, and with invalid inputs, is the model's ([`Model::step`]).
 
+use std::fmt;
 use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
@@ -49,14 +50,18 @@ pub enum LogKind {
 }
 
 /// Sink for the model's log messages (the FFI layer forwards them to the importer's logger).
+///
+/// A message comes unformatted, as `format_args!(…)`: the sink formats it only when its kind is
+/// enabled, so a disabled category costs no formatting and no allocation (the steady-state
+/// cycle must not touch the heap; docs/fmu.md, "Hard real time").
 pub trait Log {
     /// Logs one message.
-    fn log(&self, kind: LogKind, message: &str);
+    fn log(&self, kind: LogKind, message: fmt::Arguments<'_>);
 }
 
 /// Logs an error and returns [`Status::Error`].
-pub fn fail(log: &dyn Log, message: String) -> Status {
-    log.log(LogKind::Error, &message);
+pub fn fail(log: &dyn Log, message: impl fmt::Display) -> Status {
+    log.log(LogKind::Error, format_args!("{message}"));
     Status::Error
 }
 
@@ -402,7 +407,10 @@ impl<M: Model> Fmu for Instance<M> {
 
     fn setup_experiment(&mut self, start_time_s: f64, log: &dyn Log) -> Status {
         if !start_time_s.is_finite() {
-            return fail(log, format!("startTime = {start_time_s}: must be finite"));
+            return fail(
+                log,
+                format_args!("startTime = {start_time_s}: must be finite"),
+            );
         }
         self.start_time_s = start_time_s;
         self.n_ticks = 0;
@@ -420,7 +428,7 @@ impl<M: Model> Fmu for Instance<M> {
                     .collect();
                 log.log(
                     LogKind::Event,
-                    &format!(
+                    format_args!(
                         "{} initialised: {}",
                         M::spec().model_identifier,
                         files.join(", ")
@@ -464,7 +472,7 @@ impl<M: Model> Fmu for Instance<M> {
         if !t_s.is_finite() || (t_s - now).abs() > TIME_TOL_S.max(1e-12 * now.abs()) {
             return fail(
                 log,
-                format!(
+                format_args!(
                     "currentCommunicationPoint = {t_s} s but the instance is at {now} s \
                      (start + {} ticks of 1 ms)",
                     self.n_ticks
@@ -476,7 +484,7 @@ impl<M: Model> Fmu for Instance<M> {
             Err(e) => return fail(log, e),
         };
         let Some((_, engine)) = self.engine.as_mut() else {
-            return fail(log, "no engine: initialisation did not complete".into());
+            return fail(log, "no engine: initialisation did not complete");
         };
         let status = engine.step(&mut self.values, n, now, log);
         if status != Status::Error {
@@ -503,17 +511,14 @@ impl<M: Model> Fmu for Instance<M> {
 
     fn restore(&mut self, s: &Snapshot, log: &dyn Log) -> Status {
         if s.values.len() != table::<M>().len() {
-            return fail(
-                log,
-                "FMU state was taken from a different variable table".into(),
-            );
+            return fail(log, "FMU state was taken from a different variable table");
         }
         let previous = std::mem::replace(&mut self.values, s.values.clone());
         match (&s.phase, &s.model) {
             (Phase::Running, Some(state)) => {
                 if let Err(e) = self.restore_running(state) {
                     self.values = previous;
-                    return fail(log, format!("FMU state: {e}"));
+                    return fail(log, format_args!("FMU state: {e}"));
                 }
             }
             _ => self.engine = None,
@@ -523,7 +528,7 @@ impl<M: Model> Fmu for Instance<M> {
         self.phase = s.phase;
         log.log(
             LogKind::Event,
-            &format!("FMU state restored at t = {} s", self.time_s()),
+            format_args!("FMU state restored at t = {} s", self.time_s()),
         );
         Status::Ok
     }
@@ -539,7 +544,7 @@ pub(crate) mod tests {
     #[derive(Default)]
     pub(crate) struct Collect(pub RefCell<Vec<(LogKind, String)>>);
     impl Log for Collect {
-        fn log(&self, kind: LogKind, message: &str) {
+        fn log(&self, kind: LogKind, message: fmt::Arguments<'_>) {
             self.0.borrow_mut().push((kind, message.to_string()));
         }
     }

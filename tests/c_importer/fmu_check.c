@@ -22,8 +22,8 @@
  * model) per check; the exit code is the number of failed checks (2 for a usage or set-up
  * error before any check ran: `SETUP <reason>`).
  *
- * The FMI 2.0 types are declared here (fmi2TypesPlatform.h / fmi2FunctionTypes.h, "default"
- * platform) so that the importer needs no header beyond the C library and the OS loader.
+ * The FMI 2.0 types, loading and the resource URI are in fmi2_import.h (shared with
+ * fmu_cycle.c), so the importer needs no header beyond the C library and the OS loader.
  */
 #include <math.h>
 #include <stdarg.h>
@@ -32,72 +32,11 @@
 #include <stdlib.h>
 #include <string.h>
 
-#ifdef _WIN32
-#include <windows.h>
-#define BINARY_DIR "\\binaries\\win64\\"
-#define BINARY_EXT ".dll"
-#else
-#include <dlfcn.h>
+#include "fmi2_import.h"
+
+#ifndef _WIN32
 #include <pthread.h>
-#define BINARY_DIR "/binaries/linux64/"
-#define BINARY_EXT ".so"
 #endif
-
-/* ---- FMI 2.0 types ("default" platform) ---------------------------------------------- */
-typedef void *fmi2Component;
-typedef void *fmi2ComponentEnvironment;
-typedef void *fmi2FMUstate;
-typedef unsigned int fmi2ValueReference;
-typedef double fmi2Real;
-typedef int fmi2Integer;
-typedef int fmi2Boolean;
-typedef char fmi2Char;
-typedef const fmi2Char *fmi2String;
-typedef char fmi2Byte;
-typedef enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending } fmi2Status;
-typedef enum { fmi2ModelExchange, fmi2CoSimulation } fmi2Type;
-typedef void (*fmi2CallbackLogger)(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String,
-                                   fmi2String, ...);
-typedef void *(*fmi2CallbackAllocateMemory)(size_t, size_t);
-typedef void (*fmi2CallbackFreeMemory)(void *);
-typedef void (*fmi2StepFinished)(fmi2ComponentEnvironment, fmi2Status);
-typedef struct {
-    fmi2CallbackLogger logger;
-    fmi2CallbackAllocateMemory allocateMemory;
-    fmi2CallbackFreeMemory freeMemory;
-    fmi2StepFinished stepFinished;
-    fmi2ComponentEnvironment componentEnvironment;
-} fmi2CallbackFunctions;
-
-/* The entry points used here; every one of the 34 is also looked up by check_exports. */
-static struct {
-    const char *(*GetTypesPlatform)(void);
-    const char *(*GetVersion)(void);
-    fmi2Component (*Instantiate)(fmi2String, fmi2Type, fmi2String, fmi2String,
-                                 const fmi2CallbackFunctions *, fmi2Boolean, fmi2Boolean);
-    void (*FreeInstance)(fmi2Component);
-    fmi2Status (*SetDebugLogging)(fmi2Component, fmi2Boolean, size_t, const fmi2String[]);
-    fmi2Status (*SetupExperiment)(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean,
-                                  fmi2Real);
-    fmi2Status (*EnterInitializationMode)(fmi2Component);
-    fmi2Status (*ExitInitializationMode)(fmi2Component);
-    fmi2Status (*Terminate)(fmi2Component);
-    fmi2Status (*Reset)(fmi2Component);
-    fmi2Status (*GetReal)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Real[]);
-    fmi2Status (*GetInteger)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Integer[]);
-    fmi2Status (*SetReal)(fmi2Component, const fmi2ValueReference[], size_t, const fmi2Real[]);
-    fmi2Status (*SetBoolean)(fmi2Component, const fmi2ValueReference[], size_t,
-                             const fmi2Boolean[]);
-    fmi2Status (*SetString)(fmi2Component, const fmi2ValueReference[], size_t,
-                            const fmi2String[]);
-    fmi2Status (*GetFMUstate)(fmi2Component, fmi2FMUstate *);
-    fmi2Status (*SetFMUstate)(fmi2Component, fmi2FMUstate);
-    fmi2Status (*FreeFMUstate)(fmi2Component, fmi2FMUstate *);
-    fmi2Status (*SerializedFMUstateSize)(fmi2Component, fmi2FMUstate, size_t *);
-    fmi2Status (*SerializeFMUstate)(fmi2Component, fmi2FMUstate, fmi2Byte[], size_t);
-    fmi2Status (*DeSerializeFMUstate)(fmi2Component, const fmi2Byte[], size_t, fmi2FMUstate *);
-    fmi2Status (*DoStep)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
-} fmi;
 
 static const char *const ALL_FUNCTIONS[34] = {
     "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate",
@@ -110,25 +49,6 @@ static const char *const ALL_FUNCTIONS[34] = {
     "fmi2GetRealOutputDerivatives", "fmi2DoStep", "fmi2CancelStep", "fmi2GetStatus",
     "fmi2GetRealStatus", "fmi2GetIntegerStatus", "fmi2GetBooleanStatus", "fmi2GetStringStatus",
 };
-
-/* ---- platform: loading ----------------------------------------------------------------- */
-#ifdef _WIN32
-static HMODULE lib;
-static void *symbol(const char *name) { return (void *)GetProcAddress(lib, name); }
-static int load(const char *path, char *err, size_t n) {
-    lib = LoadLibraryA(path);
-    if (!lib) snprintf(err, n, "LoadLibrary(%s) failed: error %lu", path, GetLastError());
-    return lib != NULL;
-}
-#else
-static void *lib;
-static void *symbol(const char *name) { return dlsym(lib, name); }
-static int load(const char *path, char *err, size_t n) {
-    lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!lib) snprintf(err, n, "dlopen(%s) failed: %s", path, dlerror());
-    return lib != NULL;
-}
-#endif
 
 /* ---- inputs ---------------------------------------------------------------------------- */
 #define REPLAY_STEPS 2000
@@ -251,23 +171,6 @@ static int read_trajectory(const char *path) {
         return 0;
     }
     return 1;
-}
-
-/* `prefix` + the URI path of <dir>/resources: native separators to '/', unreserved bytes kept,
-   others %XX. `dir` is absolute (/tmp/x or C:\x); the leading '/' of a Posix path is dropped so
-   that the prefix file:/// gives file:///tmp/x and file:///C:/x alike. */
-static void make_uri(const char *prefix, const char *dir, char *out, size_t n) {
-    size_t k = (size_t)snprintf(out, n, "%s", prefix);
-    if (dir[0] == '/') dir++;
-    for (const unsigned char *p = (const unsigned char *)dir; *p && k + 4 < n; p++) {
-        unsigned char c = *p == '\\' ? '/' : *p;
-        if ((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-            strchr("-._~/:", c))
-            out[k++] = (char)c;
-        else
-            k += (size_t)snprintf(out + k, n - k, "%%%02X", c);
-    }
-    snprintf(out + k, n - k, "/resources");
 }
 
 /* ---- logger: records (status, message) of the current check -------------------------- */
@@ -757,32 +660,13 @@ int main(int argc, char **argv) {
                "<theta_out.csv>\n");
         return 2;
     }
-    snprintf(unzipped, sizeof unzipped, "%s", argv[1]);
-    size_t len = strlen(unzipped);
-    while (len > 1 && (unzipped[len - 1] == '/' || unzipped[len - 1] == '\\'))
-        unzipped[--len] = 0;
+    folder_arg(argv[1], unzipped, sizeof unzipped);
     theta_path = argv[4];
     if (!read_config(argv[2]) || !read_trajectory(argv[3])) return 2;
     make_uri("file:///", unzipped, resource_uri, sizeof resource_uri);
 
-    char path[2300], err[2600];
-    snprintf(path, sizeof path, "%s%s%s%s", unzipped, BINARY_DIR, m->identifier, BINARY_EXT);
-    if (!load(path, err, sizeof err)) {
-        printf("SETUP %s\n", err);
-        return 2;
-    }
-#define BIND(f)                                                                               \
-    if (!(*(void **)&fmi.f = symbol("fmi2" #f))) {                                            \
-        printf("SETUP fmi2" #f " is not exported by %s\n", path);                             \
-        return 2;                                                                             \
-    }
-    BIND(GetTypesPlatform) BIND(GetVersion) BIND(Instantiate) BIND(FreeInstance)
-    BIND(SetDebugLogging) BIND(SetupExperiment) BIND(EnterInitializationMode)
-    BIND(ExitInitializationMode) BIND(Terminate) BIND(Reset) BIND(GetReal) BIND(GetInteger)
-    BIND(SetReal) BIND(SetBoolean) BIND(SetString) BIND(GetFMUstate) BIND(SetFMUstate)
-    BIND(FreeFMUstate) BIND(SerializedFMUstateSize) BIND(SerializeFMUstate)
-    BIND(DeSerializeFMUstate) BIND(DoStep)
-#undef BIND
+    char path[2300];
+    if (!load_fmu(unzipped, m->identifier, path, sizeof path)) return 2;
     printf("INFO binary %s\nINFO resources %s\n", path, resource_uri);
 
     int failed = 0;

@@ -9,7 +9,9 @@ use std::ptr;
 
 use fmi_sys::fmi2::*;
 
-use super::{Component, Logger, SavedState, guard, opt_str, slice, slice_mut};
+use super::{
+    Component, Logger, SavedState, get_converted, guard, opt_str, set_converted, slice, slice_mut,
+};
 use crate::instance::Status;
 use crate::models;
 use crate::resources::resource_dir_from_uri;
@@ -74,13 +76,13 @@ pub unsafe extern "C" fn fmi2Instantiate(
         }
         let resource_dir = resource_dir_from_uri(uri);
         if let Err(e) = &resource_dir {
-            logger.error(&format!("fmi2Instantiate: {e}"));
+            logger.error(format_args!("fmi2Instantiate: {e}"));
             return ptr::null_mut();
         }
         let instance = match models::instantiate(guid, resource_dir) {
             Ok(i) => i,
             Err(e) => {
-                logger.error(&format!("fmi2Instantiate: {e}"));
+                logger.error(format_args!("fmi2Instantiate: {e}"));
                 return ptr::null_mut();
             }
         };
@@ -226,12 +228,13 @@ macro_rules! get_set {
                 else {
                     return comp.null_argument(stringify!($get), "vr/value");
                 };
-                let mut out = vec![<$rust>::default(); nvr];
-                let st = comp.instance.$igt(vr, &mut out, &comp.logger);
-                for (v, $x) in value.iter_mut().zip(out) {
-                    *v = $to_c;
-                }
-                st
+                // The closure captures the fields `instance` and `logger`, not all of `comp`.
+                get_converted(
+                    vr,
+                    value,
+                    |$x: $rust| $to_c,
+                    |v, out| comp.instance.$igt(v, out, &comp.logger),
+                )
             })
         }
 
@@ -253,8 +256,12 @@ macro_rules! get_set {
                 else {
                     return comp.null_argument(stringify!($set), "vr/value");
                 };
-                let vals: Vec<$rust> = value.iter().map(|$y| $from_c).collect();
-                comp.instance.$ist(vr, &vals, &comp.logger)
+                set_converted(
+                    vr,
+                    value,
+                    |$y: $ty| -> $rust { $from_c },
+                    |v, x| comp.instance.$ist(v, x, &comp.logger),
+                )
             })
         }
     };
@@ -269,7 +276,7 @@ get_set!(
     get_real,
     set_real,
     |x| x,
-    |y| *y,
+    |y| y,
     f64
 );
 get_set!(
@@ -281,7 +288,7 @@ get_set!(
     get_integer,
     set_integer,
     |x| x,
-    |y| *y,
+    |y| y,
     i32
 );
 get_set!(
@@ -293,7 +300,7 @@ get_set!(
     get_boolean,
     set_boolean,
     |x| x as fmi2Boolean,
-    |y| *y != 0,
+    |y| y != 0,
     bool
 );
 
@@ -423,7 +430,8 @@ fn serialize(comp: &Component, state: fmi2FMUstate) -> Result<Vec<u8>, Status> {
         return Err(comp.null_argument("fmi2SerializeFMUstate", "FMUstate"));
     };
     serde_json::to_vec(saved).map_err(|e| {
-        comp.logger.error(&format!("fmi2SerializeFMUstate: {e}"));
+        comp.logger
+            .error(format_args!("fmi2SerializeFMUstate: {e}"));
         Status::Error
     })
 }
@@ -474,7 +482,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
             return comp.null_argument("fmi2SerializeFMUstate", "serializedState");
         };
         if out.len() < bytes.len() {
-            comp.logger.error(&format!(
+            comp.logger.error(format_args!(
                 "fmi2SerializeFMUstate: buffer of {size} bytes, need {}",
                 bytes.len()
             ));
@@ -508,7 +516,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
         let saved: SavedState = match serde_json::from_slice(&bytes[..end]) {
             Ok(s) => s,
             Err(e) => {
-                comp.logger.error(&format!(
+                comp.logger.error(format_args!(
                     "fmi2DeSerializeFMUstate: not a freexo FMU state: {e}"
                 ));
                 return Status::Error;

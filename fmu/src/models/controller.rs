@@ -194,27 +194,60 @@ fn config(v: &Values) -> Result<ControllerConfig, String> {
     })
 }
 
+/// Why the current inputs cannot be ticked (a warning; the outputs hold). `Copy` and formatted
+/// only when the warning is logged, so the invalid-input path allocates nothing with logging off.
+#[derive(Debug, Clone, Copy)]
+enum InvalidInput {
+    /// A non-finite wrist target position (m) or quaternion.
+    NonFiniteTarget { p: [f64; 3], q: [f64; 4] },
+    /// A quaternion whose norm is not 1 within `quaternion_tolerance`.
+    NotUnit { q: [f64; 4], norm: f64, tol: f64 },
+    /// A non-finite `measured_theta_*` (rad) with `use_measured_theta`.
+    NonFiniteMeasuredTheta([f64; 7]),
+    /// A non-finite humerus input (rad) with `use_humerus_input`.
+    NonFiniteHumerus([f64; 2]),
+}
+
+impl std::fmt::Display for InvalidInput {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            InvalidInput::NonFiniteTarget { p, q } => {
+                write!(
+                    f,
+                    "non-finite wrist target p = {p:?} m, q = {q:?}: outputs held"
+                )
+            }
+            InvalidInput::NotUnit { q, norm, tol } => write!(
+                f,
+                "target quaternion {q:?} has norm {norm}, not 1 within {tol}: outputs held"
+            ),
+            InvalidInput::NonFiniteMeasuredTheta(m) => {
+                write!(f, "non-finite measured_theta {m:?}: outputs held")
+            }
+            InvalidInput::NonFiniteHumerus(h) => {
+                write!(f, "non-finite humerus input {h:?}: outputs held")
+            }
+        }
+    }
+}
+
 /// The current inputs as a tick input, or why they are invalid.
-fn tick_input(v: &Values) -> Result<TickInput, String> {
+fn tick_input(v: &Values) -> Result<TickInput, InvalidInput> {
     let p: [f64; 3] = v.reals(vr::TARGET_PX);
     let q: [f64; 4] = v.reals(vr::TARGET_QW);
     if p.iter().chain(&q).any(|x| !x.is_finite()) {
-        return Err(format!(
-            "non-finite wrist target p = {p:?} m, q = {q:?}: outputs held"
-        ));
+        return Err(InvalidInput::NonFiniteTarget { p, q });
     }
     let norm = q.iter().map(|x| x * x).sum::<f64>().sqrt();
     let tol = v.real(vr::QUATERNION_TOLERANCE);
     if (norm - 1.0).abs() > tol {
-        return Err(format!(
-            "target quaternion {q:?} has norm {norm}, not 1 within {tol}: outputs held"
-        ));
+        return Err(InvalidInput::NotUnit { q, norm, tol });
     }
     let rotation = UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]));
     let warm_start_rad = if v.boolean(vr::USE_MEASURED_THETA) {
         let m: [f64; 7] = v.reals(vr::MEASURED_THETA_1);
         if m.iter().any(|x| !x.is_finite()) {
-            return Err(format!("non-finite measured_theta {m:?}: outputs held"));
+            return Err(InvalidInput::NonFiniteMeasuredTheta(m));
         }
         Some(Joints::from_column_slice(&m))
     } else {
@@ -223,7 +256,7 @@ fn tick_input(v: &Values) -> Result<TickInput, String> {
     let humerus_rad = if v.boolean(vr::USE_HUMERUS_INPUT) {
         let h = [v.real(vr::HUMERUS_PHI_PO_IN), v.real(vr::HUMERUS_PHI_AZ_IN)];
         if h.iter().any(|x| !x.is_finite()) {
-            return Err(format!("non-finite humerus input {h:?}: outputs held"));
+            return Err(InvalidInput::NonFiniteHumerus(h));
         }
         Some(h)
     } else {
@@ -282,7 +315,7 @@ impl Model for ControllerFmu {
         let input = match tick_input(values) {
             Ok(input) => input,
             Err(e) => {
-                log.log(LogKind::Warning, &format!("t = {now_s} s: {e}"));
+                log.log(LogKind::Warning, format_args!("t = {now_s} s: {e}"));
                 set_status(values, 3);
                 return Status::Warning;
             }
@@ -294,7 +327,7 @@ impl Model for ControllerFmu {
                 Err(e) => {
                     log.log(
                         LogKind::Warning,
-                        &format!("t = {now_s} s: {e}: outputs held"),
+                        format_args!("t = {now_s} s: {e}: outputs held"),
                     );
                     set_status(values, 3);
                     return Status::Warning;

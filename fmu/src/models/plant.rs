@@ -260,7 +260,7 @@ impl Model for PlantFmu {
         } else {
             log.log(
                 LogKind::Warning,
-                &format!(
+                format_args!(
                     "t = {now_s} s: non-finite theta_cmd {cmd:?} rad: the last valid command \
                      is held"
                 ),
@@ -270,7 +270,10 @@ impl Model for PlantFmu {
         }
         for _ in 0..ticks {
             if let Err(e) = self.plant.step(&self.last_command_rad, TICK_S) {
-                log.log(LogKind::Error, &format!("t = {now_s} s: plant step: {e}"));
+                log.log(
+                    LogKind::Error,
+                    format_args!("t = {now_s} s: plant step: {e}"),
+                );
                 return Status::Error;
             }
         }
