@@ -1,14 +1,22 @@
 #!/usr/bin/env bash
-# Sets up (idempotently) and runs the main job on the bundled sample data: the paper's
+# Builds the `freexo` binary and runs the main job on the bundled sample data: the paper's
 # experiment end to end, convert → angles → train → evaluate → ik → report → mcap, on the
 # synthetic sessions in datasets/synthetic (regenerated deterministically when missing).
-# Outputs go to $FREEXO_DEMO_OUT (default target/demo). Extra arguments go to `freexo demo`,
-# e.g. `scripts/demo.sh --quick`.
+# Needs only Rust (cargo, with the C compiler rustup's linker already needs): it installs no apt
+# package and no Python venv and builds nothing but the binary — what only the tests need
+# (the FMU's tool chains, Spark, Ray, the wheel, the licence tools) is scripts/setup.sh's job,
+# run by scripts/test.sh. Outputs go to $FREEXO_DEMO_OUT (default target/demo). Extra
+# arguments go to `freexo demo`, e.g. `scripts/demo.sh --quick`. FREEXO_BIN=PATH uses a built
+# binary instead of building one.
 set -euo pipefail
-cd "$(dirname "$0")/.."
-bash scripts/setup.sh
+# The repository root, also when called through a symlinked scripts/ folder (the docs check).
+cd "$(dirname "$(readlink -f "${BASH_SOURCE[0]}")")/.."
 if [ -z "${FREEXO_BIN:-}" ]; then
-  cargo build --release --quiet --bin freexo
+  command -v cargo >/dev/null 2>&1 || {
+    echo "demo: cargo not found: install Rust first (https://rustup.rs)" >&2
+    exit 1
+  }
+  cargo build --release --locked -p freexo-pipeline --bin freexo
   FREEXO_BIN=target/release/freexo
 fi
 out=${FREEXO_DEMO_OUT:-target/demo}

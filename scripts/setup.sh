@@ -64,6 +64,16 @@ if [ ! -x .venv/bin/python ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; th
   .venv/bin/pip install -q -r tests/requirements.txt
   echo "$want" > "$stamp"
 fi
+# The offline wheelhouse of the cluster recipes (tests/python/test_clusters.py runs docs/cluster.md's
+# `pip install` against it, so nothing downloads at test time): pandas, numpy, pyarrow, venv-pack.
+wh_stamp=target/wheelhouse/.wheelhouse.sha256
+wh_want=$(sha256sum tests/wheelhouse.txt | cut -d' ' -f1)
+if [ "$(cat "$wh_stamp" 2>/dev/null)" != "$wh_want" ]; then
+  echo "setup: downloading the cluster recipes' wheelhouse (target/wheelhouse)"
+  rm -rf target/wheelhouse
+  .venv/bin/pip download -q --only-binary :all: -d target/wheelhouse -r tests/wheelhouse.txt
+  echo "$wh_want" > "$wh_stamp"
+fi
 # Licence tools (scripts/licences.sh): installed once per version, skipped when present.
 install_cargo_tool() { # <crate> <version> [extra cargo install args]
   local crate="$1" version="$2"; shift 2

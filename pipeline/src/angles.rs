@@ -15,6 +15,7 @@ pub mod gapfill;
 pub mod inputs;
 
 use crate::parquet_io::{self, pq_err};
+use crate::warnings::{self, Warning};
 use crate::{Error, Recording, Result};
 use freexo_core::human::{
     self, OcEstimate, OcOptions, Side, ThoraxFrame, elbow_centre, estimate_oc, forearm_frame,
@@ -564,7 +565,8 @@ pub struct TrialPoints {
     pub low_quality: Vec<bool>,
     /// How each point was obtained (key → description), for metadata.
     pub methods: BTreeMap<String, String>,
-    /// Non-fatal notes.
+    /// Fallbacks and degraded methods of this trial so far ([`crate::warnings::Warning`]
+    /// messages; the session's `Oc` and GH pivot ones are added by [`compute`]).
     pub warnings: Vec<String>,
     /// The GH method used (resolved from [`AnglesOptions::gh_method`]).
     pub gh_method: GhMethod,
@@ -696,7 +698,16 @@ pub fn trial_points(
     let sc_i = r.find(rec, Role::SC);
 
     let mut methods = BTreeMap::new();
+    // The reader's notes on the input come first: the derived file keeps them.
     let mut warnings = Vec::new();
+    for message in &rec.warnings {
+        warnings::push(
+            &mut warnings,
+            Warning::Source {
+                message: message.clone(),
+            },
+        );
+    }
     methods.insert(
         "thorax".into(),
         "ISB thorax frame (Wu et al. 2005) from IJ, PX, C7, T8".into(),
@@ -733,6 +744,17 @@ pub fn trial_points(
             None => "none (missing landmarks stay missing)".into(),
         },
     );
+    if let Some((max_frames, st)) = fill_stats.filter(|(_, st)| st.gaps > 0) {
+        warnings::push(
+            &mut warnings,
+            Warning::GapsFilled {
+                max_frames,
+                gaps: st.gaps,
+                samples: st.samples,
+                frames: gap_filled.iter().filter(|g| **g).count(),
+            },
+        );
+    }
 
     // bi-acromial distance (median over frames) for the GH regression
     let biacromial_m = if gh_method == GhMethod::Acromion {
@@ -747,10 +769,14 @@ pub fn trial_points(
                 .collect(),
             _ => vec![],
         };
+        warnings::push(&mut warnings, Warning::GhAcromion);
         let v = if d.is_empty() {
-            warnings.push(format!(
-                "other-side acromion missing: bi-acromial distance defaulted to {DEFAULT_BIACROMIAL_M} m"
-            ));
+            warnings::push(
+                &mut warnings,
+                Warning::BiacromialDefault {
+                    assumed_m: DEFAULT_BIACROMIAL_M,
+                },
+            );
             DEFAULT_BIACROMIAL_M
         } else {
             human::oc::median(&d)
@@ -773,9 +799,7 @@ pub fn trial_points(
             },
         );
         if gh_method == GhMethod::PivotThorax {
-            warnings.push(
-                "GH from a thorax-frame pivot fit (no GH marker, scapula markers or acromion): a mean GH position, the girdle's own motion is ignored".into(),
-            );
+            warnings::push(&mut warnings, Warning::GhThoraxPivot);
         }
         0.0
     };
@@ -789,6 +813,17 @@ pub fn trial_points(
             )
         },
     );
+    if em_i.is_none() {
+        warnings::push(
+            &mut warnings,
+            Warning::SingleElbowMarker {
+                offset_m: PIG_ELBOW_OFFSET_M,
+            },
+        );
+    }
+    if us_i.is_none() {
+        warnings::push(&mut warnings, Warning::SingleWristMarker);
+    }
     methods.insert(
         "wrist".into(),
         if us_i.is_some() {
@@ -1025,7 +1060,9 @@ pub struct AnglesMeta {
     /// The session's functional GH fit, when GH came from one.
     #[serde(default)]
     pub gh_pivot: Option<GhPivot>,
-    /// Non-fatal notes.
+    /// Every fallback or degraded method taken for this trial ([`crate::warnings::Warning`]
+    /// messages: the reader's notes on the input, GH, substitutes, gap filling, the session's
+    /// `Oc`, scaling); also the file's top-level [`crate::schema::keys::WARNINGS`].
     pub warnings: Vec<String>,
     /// The trial's motion, when a motion map named it (`--motion-map`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -1048,20 +1085,50 @@ pub struct SessionGroup {
 
 /// The (subject, session) a recording read from `path` belongs to, by which `Oc` is fitted:
 /// its subject (`unknown` when absent) and its `session` extra metadata, else the name of
-/// its folder (`session` when it has none).
+/// its folder (`session` when it has none). A folder named after the trial it holds is a
+/// trial folder, not a session: its name equals the file's stem or the recording's trial
+/// (case-insensitive), or it is a Hive `trial=…` partition (`freexo convert --partition`);
+/// the session is then the nearest folder above that is not one. So a session exported with
+/// one folder per trial is one session, not one per trial (and `Oc` is fitted on its pooled
+/// trials, as CONVENTIONS.md asks). The rule looks at one path only, so the command, the
+/// Python binding and the Spark and Ray map steps (which see a batch of files, never the
+/// whole set) agree.
 pub fn session_key(rec: &Recording, path: &Path) -> (String, String) {
     let subject = rec.subject.clone().unwrap_or_else(|| "unknown".into());
     let session = rec
         .extra
         .get("session")
         .cloned()
-        .or_else(|| {
-            path.parent()
-                .and_then(|p| p.file_name())
-                .map(|s| s.to_string_lossy().into_owned())
-        })
+        .or_else(|| session_folder(path, rec.trial.as_deref()))
         .unwrap_or_else(|| "session".into());
     (subject, session)
+}
+
+/// The name of the nearest folder of `path` that is not a trial folder (see
+/// [`session_key`]); `None` when there is none.
+fn session_folder(path: &Path, trial: Option<&str>) -> Option<String> {
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned());
+    let names: Vec<String> = [stem.clone(), trial.map(str::to_owned)]
+        .into_iter()
+        .flatten()
+        .flat_map(|n| {
+            // `trial.c3d.parquet` (convert kept the extension) names trial `trial` too.
+            let bare = Path::new(&n)
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned());
+            [Some(n), bare]
+        })
+        .flatten()
+        .collect();
+    let is_trial_folder = |folder: &str| {
+        folder.starts_with("trial=") || names.iter().any(|n| n.eq_ignore_ascii_case(folder))
+    };
+    path.parent()?
+        .iter()
+        .rev()
+        .map(|c| c.to_string_lossy().into_owned())
+        .take_while(|c| !matches!(c.as_str(), "/" | "." | ".." | ""))
+        .find(|c| !is_trial_folder(c))
 }
 
 /// Groups trials by (subject, session), in first-appearance order.
@@ -1079,6 +1146,52 @@ pub fn group_sessions(trials: &[TrialPoints]) -> Vec<SessionGroup> {
                 members: vec![i],
             }),
         }
+    }
+    groups
+}
+
+/// The sessions of a run for its summary ([`crate::batch::BatchReport::groups`]): per
+/// (subject, session), in first-appearance order, the trials that formed it and how its `Oc`
+/// was obtained (from the tables' metadata).
+pub fn session_groups<'a>(
+    tables: impl IntoIterator<Item = &'a AnglesTable>,
+) -> Vec<crate::batch::InputGroup> {
+    let mut keys: Vec<(String, String)> = Vec::new();
+    let mut groups: Vec<crate::batch::InputGroup> = Vec::new();
+    for t in tables {
+        let m = &t.meta;
+        let key = (m.subject.clone(), m.session.clone());
+        if let Some(i) = keys.iter().position(|k| *k == key) {
+            groups[i].members.push(m.trial.clone());
+            continue;
+        }
+        let on = m.oc_trials.join(", ");
+        let fit = m.oc.fit.as_ref().map_or(String::new(), |f| {
+            format!(
+                " (radius {:.3} m, RMS {:.2} mm, coverage {:.4})",
+                f.radius_m,
+                f.rms_residual_m * 1e3,
+                f.coverage
+            )
+        });
+        let note = match m.oc.source {
+            human::OcSource::SphereFit | human::OcSource::SphereFitUnchecked => {
+                format!("Oc: sphere fit on {on}{fit}")
+            }
+            human::OcSource::ScFallback => {
+                format!("Oc: SC, the sphere fit on {on}{fit} rejected")
+            }
+            human::OcSource::ModelDefault => {
+                format!("Oc: the model's default, the sphere fit on {on}{fit} rejected and no SC")
+            }
+            human::OcSource::Explicit => "Oc: given (--oc)".to_string(),
+        };
+        keys.push(key);
+        groups.push(crate::batch::InputGroup {
+            name: format!("session {} / {}", m.subject, m.session),
+            members: vec![m.trial.clone()],
+            note,
+        });
     }
     groups
 }
@@ -1121,12 +1234,14 @@ pub fn session_oc(
                 &opts.oc_options,
             )
             .map_err(core_err(&path))?;
-            if let Ok(u) = other {
-                e.fit = u.fit;
-            }
-            e.warnings.push(format!(
-                "Oc fit unusable and no SC marker ({why}): Oc = the kinematic model's default Oc (thorax frame)"
-            ));
+            e.source = human::OcSource::ModelDefault;
+            e.warnings = match other {
+                Ok(u) => {
+                    e.fit = u.fit;
+                    u.warnings
+                }
+                Err(_) => vec![why],
+            };
             e
         }
     };
@@ -1357,18 +1472,29 @@ pub fn compute(inputs: &[(PathBuf, Recording)], opts: &AnglesOptions) -> Vec<Res
                             .as_ref()
                             .filter(|p| p.fit.coverage < GH_PIVOT_MIN_COVERAGE)
                         {
-                            table.meta.warnings.push(format!(
-                                "GH pivot coverage {:.3} < {GH_PIVOT_MIN_COVERAGE}: the elbow samples span a thin arc (one-plane motions), so GH is poorly determined along the arc's normal; pool a range-of-motion trial into the session",
-                                p.fit.coverage
-                            ));
+                            warnings::push(
+                                &mut table.meta.warnings,
+                                Warning::GhPivotLowCoverage {
+                                    coverage: p.fit.coverage,
+                                    min: GH_PIVOT_MIN_COVERAGE,
+                                },
+                            );
                         }
                         table.meta.gh_pivot = pivot.clone();
                     }
+                    if let Some(w) = Warning::from_oc(&oc) {
+                        warnings::push(&mut table.meta.warnings, w);
+                    }
                     if let Err(e) = &scaled {
-                        table
-                            .meta
-                            .warnings
-                            .push(format!("model scaling failed, θb3…θb7 null: {e}"));
+                        // The core's reason, without the session's first file.
+                        let reason = match e {
+                            Error::Core { source, .. } => source.to_string(),
+                            other => other.to_string(),
+                        };
+                        warnings::push(
+                            &mut table.meta.warnings,
+                            Warning::ModelScalingFailed { reason },
+                        );
                     }
                     if let Some(map) = &opts.motion_map
                         && let Some((pat, m)) = map.rule_for(&table.meta.trial)
@@ -1472,7 +1598,7 @@ fn file_key_values(key: &str, value: String) -> Vec<parquet::file::metadata::Key
 /// [`crate::schema::keys::READER_VERSION`].
 pub fn write_batch_atomic(
     path: &Path,
-    batch: &arrow::record_batch::RecordBatch,
+    batch: &arrow_array::RecordBatch,
     key: &str,
     value: String,
     dictionary_columns: &[&str],
@@ -1488,8 +1614,8 @@ pub fn write_batch_atomic(
 
 impl AnglesTable {
     /// The table as one Arrow batch of [`crate::schema::angles`].
-    pub fn to_record_batch(&self) -> Result<arrow::record_batch::RecordBatch> {
-        use arrow::array::{ArrayRef, BooleanArray, Float64Array, UInt32Array};
+    pub fn to_record_batch(&self) -> Result<arrow_array::RecordBatch> {
+        use arrow_array::{ArrayRef, BooleanArray, Float64Array, UInt32Array};
         use std::sync::Arc;
         let mut cols: Vec<ArrayRef> = vec![
             Arc::new(UInt32Array::from(self.frame.clone())),
@@ -1515,7 +1641,7 @@ impl AnglesTable {
         ] {
             cols.push(Arc::new(BooleanArray::from(v.clone())));
         }
-        arrow::record_batch::RecordBatch::try_new(crate::schema::angles(), cols)
+        arrow_array::RecordBatch::try_new(crate::schema::angles(), cols)
             .map_err(|e| pq_err(Path::new(&self.meta.source), e))
     }
 
@@ -1524,28 +1650,38 @@ impl AnglesTable {
         serde_json::to_string(&self.meta).unwrap_or_else(|_| "null".into())
     }
 
+    /// The file's key-value metadata: the metadata JSON under
+    /// [`crate::schema::ANGLES_METADATA_KEY`], the warnings ([`AnglesMeta::warnings`]) as a
+    /// JSON array under [`crate::schema::keys::WARNINGS`] (the key of every freexo table) and
+    /// the reader version.
+    fn key_values(&self) -> Vec<parquet::file::metadata::KeyValue> {
+        let mut kv = file_key_values(crate::schema::ANGLES_METADATA_KEY, self.meta_json());
+        kv.extend(parquet_io::key_values([(
+            crate::schema::keys::WARNINGS,
+            serde_json::to_string(&self.meta.warnings).unwrap_or_else(|_| "[]".into()),
+        )]));
+        kv
+    }
+
     /// Writes the angles Parquet file atomically, metadata as JSON under
-    /// [`crate::schema::ANGLES_METADATA_KEY`].
+    /// [`crate::schema::ANGLES_METADATA_KEY`] and the warnings under
+    /// [`crate::schema::keys::WARNINGS`].
     pub fn write_parquet(&self, path: &Path) -> Result<()> {
         let batch = self.to_record_batch()?;
-        write_batch_atomic(
-            path,
-            &batch,
-            crate::schema::ANGLES_METADATA_KEY,
-            self.meta_json(),
-            &parquet_io::ANGLES_DICTIONARY_COLUMNS,
-        )
+        let table = parquet_io::TableSpec {
+            schema: batch.schema(),
+            key_values: self.key_values(),
+            dictionary_columns: &parquet_io::ANGLES_DICTIONARY_COLUMNS,
+        };
+        parquet_io::write_batches(path, table, [Ok(batch)], &parquet_io::WriteOptions::new())
     }
 
     /// The table as [`AnglesTable::write_parquet`] writes it, in memory: one batch of
     /// [`crate::schema::angles`] whose schema metadata is the file's key-value metadata.
-    pub fn to_arrow(&self) -> Result<arrow::record_batch::RecordBatch> {
+    pub fn to_arrow(&self) -> Result<arrow_array::RecordBatch> {
         let batch = self.to_record_batch()?;
-        let meta = crate::parquet_io::kv_map(&file_key_values(
-            crate::schema::ANGLES_METADATA_KEY,
-            self.meta_json(),
-        ));
-        let schema = arrow::datatypes::Schema::clone(&crate::schema::angles()).with_metadata(meta);
+        let meta = crate::parquet_io::kv_map(&self.key_values());
+        let schema = arrow_schema::Schema::clone(&crate::schema::angles()).with_metadata(meta);
         batch
             .with_schema(std::sync::Arc::new(schema))
             .map_err(|e| pq_err(Path::new(&self.meta.source), e))
@@ -1553,7 +1689,7 @@ impl AnglesTable {
 
     /// Reads an angles Parquet file written by [`AnglesTable::write_parquet`].
     pub fn read_parquet(path: &Path) -> Result<Self> {
-        use arrow::array::{Array, BooleanArray, Float64Array, UInt32Array};
+        use arrow_array::{Array, BooleanArray, Float64Array, UInt32Array};
         let (builder, kv) = crate::parquet_io::open(path)?;
         let meta_json = kv
             .get(crate::schema::ANGLES_METADATA_KEY)

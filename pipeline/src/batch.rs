@@ -10,11 +10,11 @@
 //! let cfg = BatchConfig::new("angles", "out".into()).jobs(2);
 //! let report = batch::run(&cfg, &inputs, |input| {
 //!     // … read input.path, write outputs with batch::write_atomic …
-//!     Ok(Outcome::Done { outputs: vec![], frames: 0 })
+//!     Ok(Outcome::Done { outputs: vec![], frames: 0, warnings: vec![] })
 //! });
 //! eprint!("{}", report.summary_table());
 //! report.write_json(&cfg)?;
-//! std::process::exit(report.exit_code());
+//! std::process::exit(report.exit_code(batch::MaxFailed::default()).into());
 //! # }
 //! ```
 
@@ -126,6 +126,10 @@ pub enum Outcome {
         outputs: Vec<PathBuf>,
         /// Frames processed (for frames/s figures).
         frames: usize,
+        /// The fallbacks and degraded methods taken for this file ([`crate::warnings`]
+        /// messages, as the outputs' `freexo.warnings` hold them): shown on the file's status
+        /// line, in the summary and in the JSON report.
+        warnings: Vec<String>,
     },
     /// Nothing to do (e.g. outputs up to date).
     Skipped {
@@ -163,6 +167,33 @@ pub struct FileReport {
     pub seconds: f64,
     /// Error or skip reason; empty when ok.
     pub message: String,
+    /// Warnings of an ok file ([`Outcome::Done`]'s).
+    pub warnings: Vec<String>,
+}
+
+impl FileReport {
+    /// The message column of the summary and the tail of the status line: the error or skip
+    /// reason, else the warnings ([`crate::warnings::summary`]: `1 warning: …`).
+    pub fn note(&self) -> String {
+        if self.message.is_empty() {
+            crate::warnings::summary(&self.warnings)
+        } else {
+            self.message.clone()
+        }
+    }
+}
+
+/// Inputs that a stage processed together, for the summary: `freexo angles` lists each
+/// session (subject and session, its trials, how `Oc` was obtained), since `Oc` is fitted
+/// once per session.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct InputGroup {
+    /// What the group is, e.g. `session unknown / session1`.
+    pub name: String,
+    /// Its members (trial names).
+    pub members: Vec<String>,
+    /// One line about the group, e.g. how `Oc` was obtained.
+    pub note: String,
 }
 
 /// The result of a batch run, written to `OUT/<stage>-report.json`.
@@ -178,29 +209,169 @@ pub struct BatchReport {
     pub n_skipped: usize,
     /// Files failed.
     pub n_failed: usize,
+    /// Ok files with at least one warning.
+    pub n_warned: usize,
     /// Frames processed by the ok files.
     pub frames: usize,
     /// Wall time of the whole batch, s.
     pub elapsed_s: f64,
     /// One entry per input, in input order.
     pub files: Vec<FileReport>,
+    /// Inputs processed together (`freexo angles`: one per session), in order; empty for
+    /// stages that process each file alone.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub groups: Vec<InputGroup>,
+}
+
+/// Exit code of a batch whose every input was handled, its failed files (if any) within
+/// `--max-failed` ([`MaxFailed::exit_code`]).
+pub const EXIT_OK: u8 = 0;
+/// Exit code of a job that failed itself: an input path missing, the output not writable, an
+/// engine aborted. (Not a count of files: the batch did not finish.)
+pub const EXIT_JOB_FAILED: u8 = 1;
+/// Exit code of a usage error: a bad option or value (clap's and argparse's code).
+pub const EXIT_USAGE: u8 = 2;
+/// Exit code of a batch that finished (every input handled, the outputs of the good files
+/// complete, every failed file named in the summary and the report) with more failed files
+/// than `--max-failed` allows.
+pub const EXIT_TOO_MANY_FAILED: u8 = 3;
+
+/// How many failed files a batch tolerates before it exits with [`EXIT_TOO_MANY_FAILED`]:
+/// `--max-failed N` (a count) or `--max-failed P%` (a percentage of the inputs, at most six
+/// decimals). The default, `0`, tolerates none. One rule for `freexo convert`, `freexo
+/// angles` and the Spark and Ray conversions (`freexo._native.exit_status`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MaxFailed {
+    /// At most this many failed files.
+    Count(usize),
+    /// At most this share of the inputs, in millionths of a percent (`5%` = 5 000 000):
+    /// exact, so `5%` of 120 inputs allows 6 files, not 5.999….
+    Percent {
+        /// The percentage × 10⁶, 0 to 10⁸.
+        micro_percent: u64,
+    },
+}
+
+impl Default for MaxFailed {
+    fn default() -> Self {
+        Self::Count(0)
+    }
+}
+
+impl MaxFailed {
+    /// Whether `failed` failed files among `inputs` (the files the batch handled) are
+    /// within the tolerance: `failed ≤ N`, or `failed ≤ P/100 × inputs`.
+    pub fn allows(self, failed: usize, inputs: usize) -> bool {
+        match self {
+            Self::Count(n) => failed <= n,
+            Self::Percent { micro_percent } => {
+                failed as u128 * 100_000_000 <= u128::from(micro_percent) * inputs as u128
+            }
+        }
+    }
+
+    /// The exit code of a batch that handled every input: [`EXIT_OK`] when its failed
+    /// files are within the tolerance, else [`EXIT_TOO_MANY_FAILED`].
+    pub fn exit_code(self, failed: usize, inputs: usize) -> u8 {
+        if self.allows(failed, inputs) {
+            EXIT_OK
+        } else {
+            EXIT_TOO_MANY_FAILED
+        }
+    }
+
+    /// The line a batch command prints after its summary when files failed (`None` when
+    /// none did): how many, against the tolerance, and the exit code.
+    pub fn verdict(self, failed: usize, inputs: usize) -> Option<String> {
+        (failed > 0).then(|| {
+            let code = self.exit_code(failed, inputs);
+            let against = if code == EXIT_OK {
+                format!("within --max-failed {self}")
+            } else {
+                format!("more than --max-failed {self} allows")
+            };
+            format!("{failed} of {inputs} files failed, {against}: exit {code}")
+        })
+    }
+}
+
+impl std::fmt::Display for MaxFailed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Self::Count(n) => write!(f, "{n}"),
+            Self::Percent { micro_percent } => {
+                let (int, frac) = (micro_percent / 1_000_000, micro_percent % 1_000_000);
+                if frac == 0 {
+                    write!(f, "{int}%")
+                } else {
+                    let frac = format!("{frac:06}");
+                    write!(f, "{int}.{}%", frac.trim_end_matches('0'))
+                }
+            }
+        }
+    }
+}
+
+impl std::str::FromStr for MaxFailed {
+    type Err = String;
+
+    /// `N` (a count of files: 0, 1, 2, …) or `P%` (0% to 100%, at most six decimals).
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        let bad = || {
+            format!(
+                "`{s}`: expected a count of files (0, 1, 2, …) or a percentage of the inputs \
+                 from 0% to 100% (e.g. 5% or 2.5%)"
+            )
+        };
+        let digits = |t: &str| t.bytes().all(|b| b.is_ascii_digit());
+        let t = s.trim();
+        let Some(p) = t.strip_suffix('%') else {
+            return match t.parse::<usize>() {
+                Ok(n) if digits(t) => Ok(Self::Count(n)),
+                _ => Err(bad()),
+            };
+        };
+        let (int, frac) = p.split_once('.').unwrap_or((p, ""));
+        if (int.is_empty() && frac.is_empty()) || !digits(int) || !digits(frac) || frac.len() > 6 {
+            return Err(bad());
+        }
+        let int: u64 = if int.is_empty() {
+            0
+        } else {
+            int.parse().map_err(|_| bad())?
+        };
+        let frac: u64 = format!("{frac:0<6}").parse().map_err(|_| bad())?;
+        match int.checked_mul(1_000_000).and_then(|i| i.checked_add(frac)) {
+            Some(micro_percent) if micro_percent <= 100_000_000 => {
+                Ok(Self::Percent { micro_percent })
+            }
+            _ => Err(bad()),
+        }
+    }
 }
 
 impl BatchReport {
-    /// Process exit code: 0 when no file failed, 1 otherwise.
-    pub fn exit_code(&self) -> i32 {
-        i32::from(self.n_failed > 0)
+    /// Process exit code under `max_failed` ([`MaxFailed::exit_code`]; the batch handled
+    /// every input, else the command failed before and exits [`EXIT_JOB_FAILED`]).
+    pub fn exit_code(&self, max_failed: MaxFailed) -> u8 {
+        max_failed.exit_code(self.n_failed, self.files.len())
     }
 
-    /// A human-readable table: every failed file with its error, then totals. (All files are
-    /// listed when there are at most 40.)
+    /// The line to print after the summary when files failed ([`MaxFailed::verdict`]).
+    pub fn verdict(&self, max_failed: MaxFailed) -> Option<String> {
+        max_failed.verdict(self.n_failed, self.files.len())
+    }
+
+    /// A human-readable table: every failed file with its error and every file with
+    /// warnings, with them (all files when there are at most 40), then the groups (sessions)
+    /// and totals.
     pub fn summary_table(&self) -> String {
         let mut s = String::new();
         let all = self.files.len() <= 40;
         let rows: Vec<&FileReport> = self
             .files
             .iter()
-            .filter(|f| all || f.status == Status::Failed)
+            .filter(|f| all || f.status == Status::Failed || !f.warnings.is_empty())
             .collect();
         if !rows.is_empty() {
             let w = rows
@@ -225,12 +396,28 @@ impl BatchReport {
                     f.input.display(),
                     f.frames,
                     f.seconds,
-                    f.message
+                    f.note()
                 );
             }
         }
+        for g in &self.groups {
+            s += &format!(
+                "{}: {} ({}); {}\n",
+                g.name,
+                match g.members.len() {
+                    1 => "1 trial".to_string(),
+                    n => format!("{n} trials"),
+                },
+                g.members.join(", "),
+                g.note
+            );
+        }
+        let warned = match self.n_warned {
+            0 => String::new(),
+            n => format!(", {n} with warnings"),
+        };
         s += &format!(
-            "{}: {} ok, {} skipped, {} failed; {} frames in {:.2} s ({} jobs)\n",
+            "{}: {} ok, {} skipped, {} failed{warned}; {} frames in {:.2} s ({} jobs)\n",
             self.stage,
             self.n_ok,
             self.n_skipped,
@@ -430,11 +617,33 @@ where
                     reason: format!("internal error, please report: {msg}"),
                 })
             });
-        let (status, outputs, frames, message) = match result {
-            Ok(Outcome::Done { outputs, frames }) => (Status::Ok, outputs, frames, String::new()),
-            Ok(Outcome::Skipped { reason, outputs }) => (Status::Skipped, outputs, 0, reason),
-            Err(e) => (Status::Failed, Vec::new(), 0, file_message(&e, &input.path)),
+        let (status, outputs, frames, message, warnings) = match result {
+            Ok(Outcome::Done {
+                outputs,
+                frames,
+                warnings,
+            }) => (Status::Ok, outputs, frames, String::new(), warnings),
+            Ok(Outcome::Skipped { reason, outputs }) => {
+                (Status::Skipped, outputs, 0, reason, Vec::new())
+            }
+            Err(e) => (
+                Status::Failed,
+                Vec::new(),
+                0,
+                file_message(&e, &input.path),
+                Vec::new(),
+            ),
         };
+        let report = FileReport {
+            input: input.path.clone(),
+            status,
+            outputs,
+            frames,
+            seconds: t0.elapsed().as_secs_f64(),
+            message,
+            warnings,
+        };
+        let note = report.note();
         let k = done.fetch_add(1, Ordering::Relaxed) + 1;
         let word = match status {
             Status::Ok => "ok",
@@ -444,25 +653,18 @@ where
         if let Some(b) = &bar {
             b.inc(1);
             b.set_message(input.path.display().to_string());
-            if status == Status::Failed {
-                b.println(format!("FAILED {message}"));
+            if status == Status::Failed || !report.warnings.is_empty() {
+                b.println(format!("{word} {}: {note}", input.path.display()));
             }
         } else if plain {
-            let tail = if message.is_empty() {
+            let tail = if note.is_empty() {
                 String::new()
             } else {
-                format!(": {message}")
+                format!(": {note}")
             };
             eprintln!("[{k}/{n}] {word} {}{tail}", input.path.display());
         }
-        FileReport {
-            input: input.path.clone(),
-            status,
-            outputs,
-            frames,
-            seconds: t0.elapsed().as_secs_f64(),
-            message,
-        }
+        report
     };
     let files: Vec<FileReport> = match rayon::ThreadPoolBuilder::new()
         .num_threads(cfg.jobs)
@@ -481,9 +683,14 @@ where
         n_ok: count(Status::Ok),
         n_skipped: count(Status::Skipped),
         n_failed: count(Status::Failed),
+        n_warned: files
+            .iter()
+            .filter(|f| f.status == Status::Ok && !f.warnings.is_empty())
+            .count(),
         frames: files.iter().map(|f| f.frames).sum(),
         elapsed_s: start.elapsed().as_secs_f64(),
         files,
+        groups: Vec::new(),
     }
 }
 
@@ -627,14 +834,28 @@ mod tests {
                 reason: "bad".into(),
             }),
             Some("f4") => panic!("boom"),
+            Some("f5") => Ok(Outcome::Done {
+                outputs: vec![],
+                frames: 10,
+                warnings: vec![
+                    "Oc: sphere fit rejected (coverage 0.0002 < 0.0100), SC used".into(),
+                ],
+            }),
             _ => Ok(Outcome::Done {
                 outputs: vec![],
                 frames: 10,
+                warnings: vec![],
             }),
         });
         assert_eq!((report.n_ok, report.n_failed), (4, 2));
         assert_eq!(report.frames, 40);
-        assert_eq!(report.exit_code(), 1);
+        assert_eq!(report.exit_code(MaxFailed::default()), EXIT_TOO_MANY_FAILED);
+        assert_eq!(report.exit_code(MaxFailed::Count(2)), EXIT_OK);
+        assert_eq!(report.exit_code("33.4%".parse().unwrap()), EXIT_OK);
+        assert_eq!(
+            report.exit_code("33.3%".parse().unwrap()),
+            EXIT_TOO_MANY_FAILED
+        );
         assert_eq!(report.files[2].status, Status::Failed);
         assert!(report.files[4].message.contains("boom"));
         let p = report.write_json(&cfg).unwrap();
@@ -642,6 +863,98 @@ mod tests {
             serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
         assert_eq!(v["n_failed"], 2);
         assert!(report.summary_table().contains("FAILED"));
+        // A file's warnings: in its report line, the summary table, the totals, the JSON.
+        assert_eq!(report.n_warned, 1);
+        assert_eq!(
+            report.files[5].note(),
+            "1 warning: Oc: sphere fit rejected (coverage 0.0002 < 0.0100), SC used"
+        );
+        let table = report.summary_table();
+        assert!(
+            table
+                .contains("1 warning: Oc: sphere fit rejected (coverage 0.0002 < 0.0100), SC used")
+                && table.contains("4 ok, 0 skipped, 2 failed, 1 with warnings;"),
+            "{table}"
+        );
+        assert_eq!(
+            v["files"][5]["warnings"][0],
+            "Oc: sphere fit rejected (coverage 0.0002 < 0.0100), SC used"
+        );
+    }
+
+    #[test]
+    fn max_failed_parses_counts_and_percentages_and_rejects_the_rest() {
+        let p = |s: &str| s.parse::<MaxFailed>();
+        assert_eq!(p("0"), Ok(MaxFailed::Count(0)));
+        assert_eq!(p("12"), Ok(MaxFailed::Count(12)));
+        assert_eq!(
+            p("5%"),
+            Ok(MaxFailed::Percent {
+                micro_percent: 5_000_000
+            })
+        );
+        assert_eq!(
+            p("2.5%"),
+            Ok(MaxFailed::Percent {
+                micro_percent: 2_500_000
+            })
+        );
+        assert_eq!(
+            p("100%"),
+            Ok(MaxFailed::Percent {
+                micro_percent: 100_000_000
+            })
+        );
+        assert_eq!(p("0.000001%"), Ok(MaxFailed::Percent { micro_percent: 1 }));
+        for s in ["5%", "2.5%", "0%", "100%", "0.57%", "7"] {
+            assert_eq!(p(s).unwrap().to_string(), s);
+        }
+        for bad in [
+            "-1",
+            "abc",
+            "150%",
+            "100.1%",
+            "",
+            "%",
+            "1.5",
+            "+3",
+            "5 %x",
+            "nan%",
+            "inf%",
+            "-5%",
+            "1e2%",
+            "0.0000001%",
+            "99999999999999999999%",
+        ] {
+            let e = p(bad).unwrap_err();
+            assert!(
+                e.starts_with(&format!("`{bad}`: expected a count")),
+                "{bad}: {e}"
+            );
+        }
+    }
+
+    #[test]
+    fn max_failed_is_exact_at_the_boundary() {
+        let pct = |s: &str| s.parse::<MaxFailed>().unwrap();
+        // 0.57 × 100 is 56.99999999999999 in f64: the rule counts in integers.
+        assert!(pct("0.57%").allows(57, 10_000));
+        assert!(!pct("0.57%").allows(58, 10_000));
+        assert!(pct("5%").allows(6, 120) && !pct("5%").allows(7, 120));
+        assert!(pct("5%").allows(6, 126) && !pct("5%").allows(7, 126));
+        assert!(pct("0%").allows(0, 0) && !pct("0%").allows(1, 1000));
+        assert!(MaxFailed::Count(4).allows(4, 126) && !MaxFailed::Count(3).allows(4, 126));
+        assert_eq!(MaxFailed::default().exit_code(0, 10), EXIT_OK);
+        assert_eq!(MaxFailed::default().exit_code(1, 10), EXIT_TOO_MANY_FAILED);
+        assert_eq!(MaxFailed::default().verdict(0, 10), None);
+        assert_eq!(
+            pct("5%").verdict(4, 126).as_deref(),
+            Some("4 of 126 files failed, within --max-failed 5%: exit 0")
+        );
+        assert_eq!(
+            MaxFailed::Count(3).verdict(4, 126).as_deref(),
+            Some("4 of 126 files failed, more than --max-failed 3 allows: exit 3")
+        );
     }
 
     #[test]

@@ -1,7 +1,9 @@
 //! Command-line interface: clap arguments → validated configs → library stages.
 //!
 //! Each subcommand lives in its own module under `commands/` and returns a process exit code:
-//! 0 when everything succeeded, 1 when some input failed (the batch goes on), 2 on usage errors.
+//! 0 when everything succeeded, 1 when the command itself failed, 2 on usage errors; the batch
+//! commands (`convert`, `angles`) give 3 when more files failed than `--max-failed` allows
+//! (the batch goes on; [`crate::batch::MaxFailed`], docs/convert.md#exit-status).
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

@@ -24,8 +24,8 @@ use crate::presets::Preset;
 use crate::sniff::{self, ReadOptions};
 use crate::text::motive::MotiveUp;
 use crate::{Recording, Result, batch, schema};
-use arrow::array::RecordBatch;
-use arrow::datatypes::{Schema, SchemaRef};
+use arrow_array::RecordBatch;
+use arrow_schema::{Schema, SchemaRef};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -227,6 +227,6 @@ pub fn looks_like_mocap(path: &Path) -> bool {
             Err(_) => return false,
         }
     }
-    // C3D needs 512 bytes to be detected; a shorter file cannot be one.
+    // A C3D shorter than its header is still one (and is reported truncated).
     is_mocap(&head[..n])
 }

@@ -13,17 +13,20 @@
 use crate::convert::{self, ConvertSettings, Source};
 use crate::schema::{self, keys};
 use crate::{Error, Result, batch};
-use arrow::array::{
-    Array, ArrayRef, AsArray, DictionaryArray, Float64Builder, Int32Array, Int64Builder,
-    RecordBatch, StringArray, StringBuilder,
-};
-use arrow::datatypes::{DataType, Int32Type};
+use arrow_array::builder::{Float64Builder, Int64Builder, StringBuilder};
+use arrow_array::cast::AsArray;
+use arrow_array::types::Int32Type;
+use arrow_array::{Array, ArrayRef, DictionaryArray, Int32Array, RecordBatch, StringArray};
+use arrow_schema::DataType;
 use std::path::Path;
 use std::sync::Arc;
 
-/// The two input columns as utf8 and large binary: `paths` utf8 (or large utf8), `contents`
-/// binary (or large binary) of the same length; errors name the column and its type.
-fn columns(paths: &ArrayRef, contents: &ArrayRef) -> Result<(ArrayRef, ArrayRef)> {
+/// The path and the bytes of each input row (`None` for a null).
+type InputRows<'a> = (Vec<Option<&'a str>>, Vec<Option<&'a [u8]>>);
+
+/// The two input columns row by row: `paths` utf8 (or large utf8), `contents` binary (or large
+/// binary) of the same length, a null row as `None`; errors name the column and its type.
+fn columns<'a>(paths: &'a ArrayRef, contents: &'a ArrayRef) -> Result<InputRows<'a>> {
     let bad = |field: &str, dt: &DataType, want: &str| Error::Malformed {
         path: "<batch>".into(),
         field: field.into(),
@@ -46,13 +49,15 @@ fn columns(paths: &ArrayRef, contents: &ArrayRef) -> Result<(ArrayRef, ArrayRef)
             &format!("{} rows, as many as the path column", paths.len()),
         ));
     }
-    let cast = |a: &ArrayRef, t: &DataType| {
-        arrow::compute::cast(a, t).map_err(|e| crate::parquet_io::pq_err(Path::new("<batch>"), e))
+    let paths = match paths.data_type() {
+        DataType::Utf8 => paths.as_string::<i32>().iter().collect(),
+        _ => paths.as_string::<i64>().iter().collect(),
     };
-    Ok((
-        cast(paths, &DataType::Utf8)?,
-        cast(contents, &DataType::LargeBinary)?,
-    ))
+    let contents = match contents.data_type() {
+        DataType::Binary => contents.as_binary::<i32>().iter().collect(),
+        _ => contents.as_binary::<i64>().iter().collect(),
+    };
+    Ok((paths, contents))
 }
 
 /// A column of `n` rows that all hold `value` (null when `None`), dictionary-encoded
@@ -77,22 +82,23 @@ fn parse_all(
     settings: &ConvertSettings,
 ) -> Result<Vec<(String, Result<Option<Source>>)>> {
     let (p, c) = columns(paths, contents)?;
-    let p = p.as_string::<i32>();
-    let c = c.as_binary::<i64>();
-    Ok((0..p.len())
-        .map(|i| {
-            let path = p.value(i).to_string();
-            let res = if c.is_null(i) {
+    Ok(p.iter()
+        .zip(c)
+        .map(|(path, content)| {
+            let path = path.unwrap_or("").to_string();
+            let res = if let Some(bytes) = content {
+                if !convert::is_mocap(bytes) {
+                    Ok(None)
+                } else {
+                    convert::parse_source(bytes, Path::new(&path), settings).map(Some)
+                }
+            } else {
                 Err(Error::Malformed {
                     path: path.clone().into(),
                     field: "content".into(),
                     value: "null".into(),
                     reason: "the engine passed no bytes for this file".into(),
                 })
-            } else if !convert::is_mocap(c.value(i)) {
-                Ok(None)
-            } else {
-                convert::parse_source(c.value(i), Path::new(&path), settings).map(Some)
             };
             (path, res)
         })
@@ -302,7 +308,7 @@ pub fn angles_batches(
                 let n = b.num_rows();
                 let mut cols: Vec<ArrayRef> = vec![
                     constant(Some(&path_s), n),
-                    arrow::array::new_null_array(&DataType::Utf8, n),
+                    arrow_array::new_null_array(&DataType::Utf8, n),
                 ];
                 cols.extend(b.columns().iter().cloned());
                 cols.push(constant(Some(&subject), n));
@@ -319,7 +325,7 @@ pub fn angles_batches(
                     Arc::new(StringArray::from(vec![message])),
                 ];
                 for f in &schema.fields()[2..schema.fields().len() - 2] {
-                    cols.push(arrow::array::new_null_array(f.data_type(), 1));
+                    cols.push(arrow_array::new_null_array(f.data_type(), 1));
                 }
                 let (s, t) = part.unzip();
                 cols.push(constant(s.as_deref(), 1));

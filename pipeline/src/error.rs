@@ -95,3 +95,59 @@ pub enum Error {
         source: freexo_core::Error,
     },
 }
+
+/// How bytes taken from a file appear in a message: at most [`SHOWN_BYTES`] of them, in
+/// double quotes, printable ASCII as itself and every other byte escaped (`\x89`, `\r`, `\n`,
+/// `\t`, `\0`, `\"`, `\\`), then `…` when the input was longer. Never the raw bytes: a
+/// message must not carry control characters or invalid UTF-8 to a terminal or a log.
+pub fn shown_bytes(bytes: &[u8]) -> String {
+    let mut s = String::from("\"");
+    for &b in bytes.iter().take(SHOWN_BYTES) {
+        match b {
+            b'"' => s.push_str("\\\""),
+            b'\\' => s.push_str("\\\\"),
+            b'\n' => s.push_str("\\n"),
+            b'\r' => s.push_str("\\r"),
+            b'\t' => s.push_str("\\t"),
+            0 => s.push_str("\\0"),
+            0x20..=0x7e => s.push(char::from(b)),
+            _ => s.push_str(&format!("\\x{b:02x}")),
+        }
+    }
+    s.push('"');
+    if bytes.len() > SHOWN_BYTES {
+        s.push('…');
+    }
+    s
+}
+
+/// Bytes of a file [`shown_bytes`] puts in a message, at most.
+pub const SHOWN_BYTES: usize = 16;
+
+/// How text taken from a file (a cell, a label, a header value) appears in a message: at
+/// most `max_chars` characters, control characters and U+FFFD (a byte that was not UTF-8)
+/// escaped as Rust does (`\u{1b}`, `\u{fffd}`), then `…` when it was longer.
+pub fn shown_text(text: &str, max_chars: usize) -> String {
+    let mut s = String::new();
+    for (i, c) in text.chars().enumerate() {
+        if i == max_chars {
+            s.push('…');
+            break;
+        }
+        if c.is_control() || c == char::REPLACEMENT_CHARACTER {
+            s.extend(c.escape_default());
+        } else {
+            s.push(c);
+        }
+    }
+    s
+}
+
+/// A byte as a message shows it: `0x50 ('P')` for printable ASCII, else `0x89`.
+pub fn shown_byte(b: u8) -> String {
+    if (0x21..=0x7e).contains(&b) {
+        format!("0x{b:02x} ('{}')", char::from(b))
+    } else {
+        format!("0x{b:02x}")
+    }
+}

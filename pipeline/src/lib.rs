@@ -45,3 +45,6 @@ pub mod experiment;
 
 // --- real ADL experiment: motion map (issue 20) ---
 pub mod motion_map;
+
+// --- every fallback and degraded method, with its message (issue 32) ---
+pub mod warnings;

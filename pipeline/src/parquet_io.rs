@@ -23,12 +23,14 @@ use crate::presets::ResolvedPreset;
 use crate::recording::{Analog, BodyPose, Event, RigidBodies, SourceFormat};
 use crate::schema::{self, keys};
 use crate::{Error, Recording, Result};
-use arrow::array::{
-    Array, ArrayRef, AsArray, DictionaryArray, Float32Array, Float64Array, Int32Array, RecordBatch,
+use arrow_array::cast::AsArray;
+use arrow_array::types::{Float32Type, Float64Type, Int32Type, UInt32Type};
+use arrow_array::{
+    Array, ArrayRef, DictionaryArray, Float32Array, Float64Array, Int32Array, RecordBatch,
     StringArray, UInt32Array,
 };
-use arrow::buffer::NullBuffer;
-use arrow::datatypes::{Float32Type, Float64Type, Int32Type, Schema, SchemaRef, UInt32Type};
+use arrow_buffer::NullBuffer;
+use arrow_schema::{Schema, SchemaRef};
 use parquet::arrow::ArrowWriter;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::basic::{Compression, ZstdLevel};
@@ -1162,6 +1164,9 @@ mod tests {
             e_pos_m: vec![1e-6; n],
             iterations: vec![3; n],
             converged: vec![true; n],
+            warnings: vec![format!(
+                "IK {solver}: a joint ended on its limit in 1 of {n} solves (θ4 1): solution clamped"
+            )],
         };
         let runs = [run("ctppg"), run("jik")];
         let p = dir.path().join("t.ik.parquet");

@@ -34,7 +34,7 @@
 //! | `x_m`, `y_m`, `z_m` | f64 | m, body origin in the lab frame (Z up) | yes: not tracked |
 //! | `mean_error_m` | f64 | m, mean marker error of the body's fit | yes: unknown or not tracked |
 
-use arrow::datatypes::{DataType, Field, Schema, SchemaRef};
+use arrow_schema::{DataType, Field, Schema, SchemaRef};
 use std::collections::HashMap;
 use std::sync::{Arc, OnceLock};
 

@@ -1,8 +1,7 @@
-//! The real ADL recordings of `../shared/datasets/adl/bioptim_exo` (S2M / Wu shoulder set, two
-//! sessions F0 and F3 of one subject): the `s2m_shoulder` preset, the motion map, one trial's
-//! angles against an independent computation, and the real-data demo. Skipped with a message
-//! when `../shared` is absent (the recordings are MIT-licensed but stay in `../shared`: they
-//! are 3.7 MB, and the tests read them in place).
+//! The real ADL recordings of `datasets/adl/bioptim_exo` (S2M / Wu shoulder set, two sessions
+//! F0 and F3 of one subject; MIT-licensed copies committed with their LICENSE, see
+//! `datasets/adl/PROVENANCE.md`): the `s2m_shoulder` preset, the motion map, one trial's angles
+//! against an independent computation, and the real-data demo.
 
 use freexo_core::human::Side;
 use freexo_pipeline::angles::{AnglesOptions, AnglesTable, MarkerRoles, Role};
@@ -20,13 +19,13 @@ use std::path::{Path, PathBuf};
 const MAP: &str = "boire=reach_to_mouth,manger=eat,tete=touch_head,dessiner=clean_table,dents=brush_teeth,aisselle=wash_armpit";
 
 fn data() -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/datasets/adl/bioptim_exo");
-    if d.join("F0").is_dir() {
-        Some(d)
-    } else {
-        println!("SKIP: {} not present", d.display());
-        None
-    }
+    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../datasets/adl/bioptim_exo");
+    assert!(
+        d.join("F0").is_dir(),
+        "{} is committed: the checkout lacks it",
+        d.display()
+    );
+    Some(d)
 }
 
 fn c3d_files(d: &Path) -> Vec<PathBuf> {

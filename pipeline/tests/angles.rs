@@ -391,3 +391,405 @@ fn inputs_sharing_a_stem_keep_their_extension_and_their_own_file() {
         .map(|(a, b)| (a.to_string(), b.to_string()))
     );
 }
+
+/// Renames the markers `from` → `{from}_hidden` (the stage then no longer finds them).
+fn hide(rec: &mut freexo_pipeline::Recording, from: &[&str]) {
+    for l in rec.labels.iter_mut() {
+        if from.contains(&l.as_str()) {
+            *l = format!("{l}_hidden");
+        }
+    }
+}
+
+/// Writes `rec` as a C3D file at `path` (folders created).
+fn write_c3d(rec: &freexo_pipeline::Recording, path: &Path) {
+    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+    std::fs::write(path, freexo_pipeline::c3d::to_bytes(rec, path).unwrap()).unwrap();
+}
+
+/// Each fallback of the angles stage made to happen on synthetic data (one session folder per
+/// case, named unlike its trial), through the command's own batch path: the message is in the
+/// output file's top-level `freexo.warnings`, in `freexo.angles`' `warnings`, in the file's
+/// report line (`ok, 1 warning: …`, what the status line prints), in the summary table and in
+/// the JSON report.
+#[test]
+fn every_angles_warning_reaches_the_file_the_report_and_the_summary() {
+    use freexo_pipeline::warnings::Warning;
+    let dir = tempfile::tempdir().unwrap();
+    let trials = generate(&SynthConfig::default().noise_free());
+    let noisy = generate(&SynthConfig::default());
+    let pick = |set: &[freexo_pipeline::synth::SynthTrial], session: &str, motion: &str| {
+        set.iter()
+            .find(|t| {
+                t.session == session
+                    && t.recording.trial.as_deref() == Some(&format!("{session}_{motion}"))
+            })
+            .unwrap()
+            .recording
+            .clone()
+    };
+    let data = dir.path().join("data");
+    let reach = pick(&trials, "session2", "reach_to_mouth");
+    // The session's Oc fit on one ADL trial alone: rejected, SC used.
+    write_c3d(&reach, &data.join("oc_sc/a.c3d"));
+    // The same without SC: the model's default Oc.
+    let mut r = reach.clone();
+    hide(&mut r, &["SC"]);
+    write_c3d(&r, &data.join("oc_default/a.c3d"));
+    // No GH, no scapula, no acromion: the thorax pivot fit (a whole session, so only that).
+    for t in trials.iter().filter(|t| t.session == "session1") {
+        let mut r = t.recording.clone();
+        hide(&mut r, &["GH", "AA", "TS", "AI", "AC"]);
+        let name = format!("{}.c3d", r.trial.as_deref().unwrap());
+        write_c3d(&r, &data.join("thorax_pivot").join(name));
+    }
+    // No GH, no scapula: the acromion regression, without the other acromion.
+    let mut r = reach.clone();
+    hide(&mut r, &["GH", "AA", "TS", "AI"]);
+    write_c3d(&r, &data.join("acromion/a.c3d"));
+    // No GH, scapula markers: the scapula pivot fit on one one-plane trial (thin arc).
+    let mut r = reach.clone();
+    hide(&mut r, &["GH"]);
+    write_c3d(&r, &data.join("pivot_one_trial/a.c3d"));
+    // One elbow and one wrist marker.
+    let calib = pick(&trials, "session2", "calibration");
+    for (name, rec) in [("calib.c3d", &calib), ("reach.c3d", &reach)] {
+        let mut r = rec.clone();
+        hide(&mut r, &["EM", "US"]);
+        write_c3d(&r, &data.join("one_elbow_one_wrist").join(name));
+    }
+    // The wrist never present: no forearm length, so no subject scaling.
+    for (name, rec) in [("calib.c3d", &calib), ("reach.c3d", &reach)] {
+        let mut r = rec.clone();
+        let rs = r.labels.iter().position(|l| l == "RS").unwrap();
+        let n_markers = r.n_markers();
+        for f in 0..r.n_frames {
+            r.positions_m[f * n_markers + rs] = [f64::NAN; 3];
+        }
+        write_c3d(&r, &data.join("no_wrist").join(name));
+    }
+    // Gaps, filled with --fill-gaps (noisy default sessions have gaps).
+    for name in ["calibration", "touch_head"] {
+        let r = pick(&noisy, "session1", name);
+        write_c3d(&r, &data.join("gaps").join(format!("{name}.c3d")));
+    }
+    // A reader's note on the input (a marker Parquet file keeps it in freexo.warnings).
+    for (name, rec) in [("calib", &calib), ("reach", &reach)] {
+        let mut r = rec.clone();
+        r.warnings = vec!["POINT:UNITS missing, assumed mm".into()];
+        let p = data.join("source_note").join(format!("{name}.parquet"));
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        freexo_pipeline::parquet_io::write_markers(
+            &r,
+            &p,
+            &freexo_pipeline::parquet_io::WriteOptions::new(),
+        )
+        .unwrap();
+    }
+
+    let out = dir.path().join("out");
+    let found = batch::discover(std::slice::from_ref(&data), accept).unwrap();
+    let cfg = BatchConfig::new("angles", out.clone()).progress(Progress::Quiet);
+    let opts = AnglesOptions {
+        fill_gaps_max_frames: Some(20),
+        ..AnglesOptions::default()
+    };
+    let report = run_inputs(&cfg, &found, &Default::default(), None, &opts);
+    let table = report.summary_table();
+    print!("{table}");
+    assert_eq!(report.n_failed, 0, "{table}");
+    let json_path = report.write_json(&cfg).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(json_path).unwrap()).unwrap();
+    // Where one case's warning must surface: every file of the case's folder carries it.
+    let check = |case: &str, wanted: &dyn Fn(&str) -> bool| {
+        let mut n = 0;
+        for (i, f) in report.files.iter().enumerate() {
+            if f.input.parent().unwrap().file_name().unwrap() != case {
+                continue;
+            }
+            n += 1;
+            let hit = f.warnings.iter().find(|w| wanted(w));
+            let hit = hit
+                .unwrap_or_else(|| panic!("{case}: {:?}", f.warnings))
+                .clone();
+            assert!(f.note().contains(&hit), "{case}: report line {}", f.note());
+            assert!(f.note().contains(" warning"), "{}", f.note());
+            assert!(table.contains(&hit), "{case}: not in the summary");
+            let in_json = json["files"][i]["warnings"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .any(|w| w == hit.as_str());
+            assert!(in_json, "{case}: not in angles-report.json");
+            let kv = freexo_pipeline::parquet_io::read_metadata(&f.outputs[0]).unwrap();
+            let file: Vec<String> = serde_json::from_str(&kv["freexo.warnings"]).unwrap();
+            assert_eq!(file, f.warnings, "{case}: freexo.warnings = the report's");
+            let t = AnglesTable::read_parquet(&f.outputs[0]).unwrap();
+            assert_eq!(
+                t.meta.warnings, f.warnings,
+                "{case}: freexo.angles warnings"
+            );
+        }
+        assert!(n > 0, "{case}: no file");
+    };
+    check("oc_sc", &|w| {
+        w.starts_with("Oc: sphere fit rejected (coverage ") && w.ends_with("), SC used")
+    });
+    check("oc_default", &|w| {
+        w.starts_with("Oc: sphere fit rejected (")
+            && w.ends_with("and no SC marker: the kinematic model's default Oc used")
+    });
+    check("thorax_pivot", &|w| w == Warning::GhThoraxPivot.to_string());
+    check("acromion", &|w| w == Warning::GhAcromion.to_string());
+    check("acromion", &|w| {
+        w == Warning::BiacromialDefault {
+            assumed_m: freexo_pipeline::angles::DEFAULT_BIACROMIAL_M,
+        }
+        .to_string()
+    });
+    check("pivot_one_trial", &|w| {
+        w.starts_with("GH: pivot fit coverage ")
+    });
+    check("one_elbow_one_wrist", &|w| {
+        w == Warning::SingleElbowMarker {
+            offset_m: freexo_pipeline::angles::PIG_ELBOW_OFFSET_M,
+        }
+        .to_string()
+    });
+    check("one_elbow_one_wrist", &|w| {
+        w == Warning::SingleWristMarker.to_string()
+    });
+    check("no_wrist", &|w| {
+        w.starts_with("model scaling failed, θb3…θb7 null: ")
+    });
+    check("gaps", &|w| w.starts_with("gaps filled: "));
+    check("source_note", &|w| {
+        w == "source: POINT:UNITS missing, assumed mm"
+    });
+    // The numbers in the Oc message are the metadata's, and only rejected fits warn.
+    let oc_of = |case: &str| {
+        let f = report
+            .files
+            .iter()
+            .find(|f| f.input.parent().unwrap().file_name().unwrap() == case)
+            .unwrap();
+        (
+            AnglesTable::read_parquet(&f.outputs[0]).unwrap(),
+            f.warnings.clone(),
+        )
+    };
+    let (t, w) = oc_of("oc_sc");
+    let fit = t.meta.oc.fit.unwrap();
+    assert_eq!(t.meta.oc.source, freexo_core::human::OcSource::ScFallback);
+    assert!(fit.coverage < 0.01, "{}", fit.coverage);
+    assert!(
+        w[0].contains(&format!("coverage {:.4} < 0.0100", fit.coverage)),
+        "{w:?}"
+    );
+    let (t, _) = oc_of("oc_default");
+    assert_eq!(t.meta.oc.source, freexo_core::human::OcSource::ModelDefault);
+    let (t, w) = oc_of("gaps");
+    assert_eq!(t.meta.oc.source, freexo_core::human::OcSource::SphereFit);
+    assert!(!w.iter().any(|w| w.starts_with("Oc:")), "{w:?}");
+    // The totals count the files with warnings; the summary names each session.
+    assert!(table.contains(&format!(
+        "{} ok, 0 skipped, 0 failed, {} with warnings;",
+        report.n_ok, report.n_warned
+    )));
+    assert!(table.contains("session "), "{table}");
+}
+
+/// The issue-32 layout: a session exported with one folder per trial, named after the trial
+/// (`S01/<trial>/<trial>.c3d`), no calibration trial, nothing naming a session. It is one
+/// session (Oc fitted once, on the four trials pooled), and the command's summary says which
+/// trials formed it. The same four files in folders of their own names (`S02/t1/…`) are four
+/// sessions, and each rejected per-trial fit is on its file's status line.
+#[test]
+fn one_folder_per_trial_is_one_session_and_the_cli_says_which_trials_formed_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let trials = generate(&SynthConfig::default().noise_free());
+    let adl: Vec<&freexo_pipeline::Recording> = trials
+        .iter()
+        .filter(|t| {
+            t.session == "session2"
+                && t.motion != freexo_pipeline::synth::motions::Motion::Calibration
+        })
+        .map(|t| &t.recording)
+        .collect();
+    assert_eq!(adl.len(), 4);
+    let data = dir.path().join("data");
+    let names: Vec<String> = adl.iter().map(|r| r.trial.clone().unwrap()).collect();
+    for (k, r) in adl.iter().enumerate() {
+        let name = &names[k];
+        write_c3d(r, &data.join("S01").join(name).join(format!("{name}.c3d")));
+        write_c3d(
+            r,
+            &data
+                .join("S02")
+                .join(format!("t{k}"))
+                .join(format!("{name}.c3d")),
+        );
+    }
+    let out = dir.path().join("out");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_freexo"))
+        .args([
+            "angles",
+            data.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    print!("{stderr}");
+    assert!(run.status.success(), "{stderr}");
+    let subject = adl[0].subject.clone().unwrap_or_else(|| "unknown".into());
+    // S01: one session of the four trials, and the summary lists them.
+    let line = stderr
+        .lines()
+        .find(|l| l.starts_with(&format!("session {subject} / S01: 4 trials (")))
+        .unwrap_or_else(|| panic!("no S01 session line in\n{stderr}"));
+    for n in &names {
+        assert!(line.contains(n.as_str()), "{n} not in {line}");
+    }
+    let pooled: Vec<AnglesTable> = names
+        .iter()
+        .map(|n| {
+            AnglesTable::read_parquet(&out.join("S01").join(n).join(format!("{n}.angles.parquet")))
+                .unwrap()
+        })
+        .collect();
+    for t in &pooled {
+        assert_eq!(t.meta.session, "S01");
+        assert_eq!(t.meta.oc_trials.len(), 4, "{:?}", t.meta.oc_trials);
+        assert_eq!(t.meta.oc.oc_m, pooled[0].meta.oc.oc_m, "one Oc per session");
+    }
+    // What the fallback costs: the girdle angles with the calibration trial's Oc (the same
+    // four trials computed with their session's calibration trial, in memory).
+    let with_calibration: Vec<AnglesTable> = {
+        use freexo_pipeline::angles::compute;
+        let inputs: Vec<(PathBuf, freexo_pipeline::Recording)> = trials
+            .iter()
+            .filter(|t| t.session == "session2")
+            .map(|t| {
+                let name = t.recording.trial.clone().unwrap();
+                (
+                    PathBuf::from(format!("session2/{name}.c3d")),
+                    t.recording.clone(),
+                )
+            })
+            .collect();
+        compute(&inputs, &AnglesOptions::default())
+            .into_iter()
+            .map(Result::unwrap)
+            .collect()
+    };
+    let girdle_change = |t: &AnglesTable| {
+        let c = with_calibration
+            .iter()
+            .find(|c| c.meta.trial == t.meta.trial)
+            .unwrap();
+        assert_eq!(c.meta.oc.source, freexo_core::human::OcSource::SphereFit);
+        t.phi_ed
+            .iter()
+            .zip(&c.phi_ed)
+            .chain(t.phi_pr.iter().zip(&c.phi_pr))
+            .filter_map(|(a, b)| Some((a.as_ref()? - b.as_ref()?).abs()))
+            .fold(0.0f64, f64::max)
+    };
+    let cov = |t: &AnglesTable| t.meta.oc.fit.as_ref().map_or(f64::NAN, |f| f.coverage);
+    println!(
+        "S01 (4 trials pooled): coverage {:.4}, Oc {:?}; max |girdle angle − with the calibration trial's Oc| {:.3} rad",
+        cov(&pooled[0]),
+        pooled[0].meta.oc.source,
+        pooled.iter().map(girdle_change).fold(0.0f64, f64::max)
+    );
+    // S02: per-trial folders with names of their own stay per-trial sessions; a rejected
+    // fit is on the file's status line (`[k/n] ok PATH: 1 warning: Oc: …`) and in the summary.
+    let mut rejected = 0;
+    for (k, n) in names.iter().enumerate() {
+        let input = data
+            .join("S02")
+            .join(format!("t{k}"))
+            .join(format!("{n}.c3d"));
+        let t = AnglesTable::read_parquet(
+            &out.join("S02")
+                .join(format!("t{k}"))
+                .join(format!("{n}.angles.parquet")),
+        )
+        .unwrap();
+        assert_eq!(t.meta.session, format!("t{k}"));
+        assert!(
+            stderr.contains(&format!("session {subject} / t{k}: 1 trial ({n})")),
+            "{stderr}"
+        );
+        if t.meta.oc.source != freexo_core::human::OcSource::ScFallback {
+            continue;
+        }
+        rejected += 1;
+        let status = stderr
+            .lines()
+            .find(|l| l.contains(input.to_str().unwrap()) && l.starts_with('['))
+            .unwrap();
+        assert!(
+            status.contains(&format!(
+                ": 1 warning: Oc: sphere fit rejected (coverage {:.4} < 0.0100), SC used",
+                cov(&t)
+            )),
+            "{status}"
+        );
+        println!(
+            "{n} alone: coverage {:.4} rejected, SC used; max |girdle angle − with the calibration trial's Oc| {:.3} rad",
+            cov(&t),
+            girdle_change(&t)
+        );
+    }
+    assert!(rejected > 0, "no per-trial fit was rejected:\n{stderr}");
+    assert!(stderr.contains("with warnings"), "{stderr}");
+}
+
+/// `freexo angles --max-failed`: the exit rule of `freexo convert` (docs/convert.md#exit-status).
+#[test]
+fn angles_max_failed_sets_the_exit_code() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = SynthConfig::default().noise_free();
+    write_all(&cfg, dir.path()).unwrap();
+    let mut t = generate(&cfg).remove(1);
+    t.recording.labels[0] = "XX".into();
+    let bad = dir.path().join("c3d/session1/broken.c3d");
+    std::fs::write(
+        &bad,
+        freexo_pipeline::c3d::to_bytes(&t.recording, &bad).unwrap(),
+    )
+    .unwrap();
+    let n = batch::discover(&[dir.path().join("c3d")], accept)
+        .unwrap()
+        .len();
+    let run = |tolerance: &str| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_freexo"))
+            .args(["angles", "--quiet", "--max-failed", tolerance, "-o"])
+            .arg(dir.path().join("out"))
+            .arg(dir.path().join("c3d"))
+            .output()
+            .unwrap();
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    for (tolerance, code) in [("0", 3), ("1", 0), ("0%", 3), ("50%", 0)] {
+        let (got, stderr) = run(tolerance);
+        assert_eq!(got, Some(code), "--max-failed {tolerance}: {stderr}");
+        assert!(
+            stderr.contains(&format!("1 of {n} files failed")),
+            "{stderr}"
+        );
+    }
+    let (got, stderr) = run("150%");
+    assert_eq!(got, Some(2), "{stderr}");
+    assert!(
+        stderr.contains("`150%`: expected a count of files"),
+        "{stderr}"
+    );
+}

@@ -949,3 +949,109 @@ fn write_fuzz_seeds() {
         .replacen("Pat:GH,,,Pat:IJ", "Pat:IJ,,,Pat:IJ", 1);
     std::fs::write(corpus.join("sniff/nexus_dup_labels.csv"), csv).unwrap();
 }
+
+/// Errors a user can act on (issue 32): a committed sample cut at test time is reported as a
+/// truncated C3D with the byte offsets (not as "not a recognised format"), whether it is cut
+/// inside the header, before the parameter section's first bytes, or inside the data (a
+/// warning, the frames present read); a PNG renamed `.c3d` (whose byte 2 is 0x50, the C3D
+/// key, too) is named by its signature; and a file's bytes appear escaped, at most 16.
+#[test]
+fn truncated_and_foreign_files_say_what_rules_them_out_with_byte_offsets() {
+    use freexo_pipeline::sniff::parse_bytes;
+    let bytes = std::fs::read(ws().join("datasets/real/pyomeca/markers_analogs.c3d")).unwrap();
+    let name = Path::new("cut.c3d");
+    let block = bytes[0];
+    let param_at = (usize::from(block) - 1) * 512;
+    let e = parse_bytes(&bytes[..300], name).unwrap_err().to_string();
+    assert_eq!(
+        e,
+        format!(
+            "cut.c3d: field `file length` = 300 bytes: truncated C3D: the header is the first \
+             512 bytes and the parameter section (block {block}, header byte 1) starts at byte \
+             offset {param_at}, but the file ends at byte offset 300"
+        )
+    );
+    let e = parse_bytes(&bytes[..param_at + 2], name)
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        e,
+        format!(
+            "cut.c3d: field `file length` = {n} bytes: truncated C3D: the parameter section \
+             (block {block}, header byte 1) starts at byte offset {param_at}, but the file ends \
+             at byte offset {n}",
+            n = param_at + 2
+        )
+    );
+    // Two bytes are enough to be recognised as a C3D; one is not (nor is it anything else).
+    assert!(
+        parse_bytes(&bytes[..2], name)
+            .unwrap_err()
+            .to_string()
+            .contains("truncated C3D")
+    );
+    assert!(
+        parse_bytes(&bytes[..1], name)
+            .unwrap_err()
+            .to_string()
+            .contains("not a C3D: it has 1 byte")
+    );
+    // Cut inside the data: the frames present are read, with a warning saying where.
+    let full = c3d::parse(&bytes, name).unwrap();
+    let cut = &bytes[..bytes.len() * 7 / 10];
+    let r = parse_bytes(cut, name).unwrap();
+    assert!(r.n_frames < full.n_frames && r.n_frames > 0);
+    let w = r
+        .warnings
+        .iter()
+        .find(|w| w.starts_with("truncated C3D: "))
+        .unwrap();
+    assert!(
+        w.contains(&format!("the header announces {} frames", full.n_frames))
+            && w.ends_with(&format!(
+                "but the file ends at byte offset {}: {} frames read",
+                cut.len(),
+                r.n_frames
+            )),
+        "{w}"
+    );
+    // A PNG renamed .c3d: 0x89 'P' are a plausible C3D start; the PNG signature rules it out.
+    let mut png = b"\x89PNG\r\n\x1a\n\0\0\0\rIHDR\0\0\x02\x00\0\0\x01\x80\x08\x06".to_vec();
+    png.extend((0..3000u32).map(|i| (i * 7919 % 251) as u8));
+    let e = parse_bytes(&png, Path::new("photo.c3d"))
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        e,
+        "photo.c3d: field `file content` = \"\\x89PNG\\r\\n\\x1a\\n\\0\\0\\0\\rIHDR\"…: not a mocap \
+         recording: bytes 1–8 are the signature of a PNG image (freexo reads C3D, Vicon Nexus \
+         CSV, TRC, Motive CSV, Qualisys TSV)"
+    );
+    let e = c3d::parse(&png, Path::new("photo.c3d"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("not a C3D: bytes 1–8 are the signature of a PNG image"),
+        "{e}"
+    );
+    // Any other binary: the byte that rules out a C3D, the bytes escaped, at most 16.
+    let junk: Vec<u8> = (0..600u32).map(|i| (i * 131 % 256) as u8).collect();
+    let e = parse_bytes(&junk, name).unwrap_err().to_string();
+    assert!(
+        e.contains("not a C3D: byte 2 is 0x83, a C3D has 0x50 ('P') there"),
+        "{e}"
+    );
+    assert!(e.contains("= \"\\0\\x83\\x06\\x89"), "{e}");
+    assert!(!e.chars().any(|c| c.is_control()), "raw bytes in {e:?}");
+    let shown = e.split('"').nth(1).unwrap();
+    let mut n_bytes = 0;
+    let mut chars = shown.chars();
+    while let Some(c) = chars.next() {
+        if c == '\\' && chars.next() == Some('x') {
+            chars.nth(1);
+        }
+        n_bytes += 1;
+    }
+    assert_eq!(n_bytes, 16, "{shown}");
+    assert!(e.contains(&format!("{shown}\"…")), "{e}");
+}

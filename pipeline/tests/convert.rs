@@ -1,7 +1,7 @@
 //! `freexo convert`: discovery, outputs, report, exit code, resumability, partitioning,
 //! presets, determinism across `--jobs`.
 
-use freexo_pipeline::batch::Status;
+use freexo_pipeline::batch::{MaxFailed, Status};
 use freexo_pipeline::commands::convert::{Args, Config, convert};
 use freexo_pipeline::parquet_io;
 use freexo_pipeline::presets::ResolvedPreset;
@@ -25,6 +25,7 @@ fn args(inputs: Vec<PathBuf>, out: &Path) -> Args {
         fsync: false,
         motive_up: Default::default(),
         zstd_level: 3,
+        max_failed: MaxFailed::default(),
     }
 }
 
@@ -75,7 +76,7 @@ fn converts_a_tree_mirrors_folders_and_reports() {
         "{}",
         report.summary_table()
     );
-    assert_eq!(report.exit_code(), 0);
+    assert_eq!(report.exit_code(MaxFailed::default()), 0);
     for name in [
         "nexus_small",
         "arm_comma_m",
@@ -248,7 +249,7 @@ fn one_and_two_jobs_write_identical_files() {
 }
 
 #[test]
-fn binary_exits_1_on_a_bad_file_and_converts_the_rest() {
+fn binary_exits_3_on_a_bad_file_and_converts_the_rest() {
     let input = input_dir(true);
     let out = tempfile::tempdir().unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_freexo"))
@@ -258,12 +259,16 @@ fn binary_exits_1_on_a_bad_file_and_converts_the_rest() {
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert_eq!(o.status.code(), Some(3), "{stderr}");
     assert!(
         stderr.contains("FAILED") && stderr.contains("broken.trc"),
         "{stderr}"
     );
     assert!(stderr.contains("5 ok, 0 skipped, 1 failed"), "{stderr}");
+    assert!(
+        stderr.contains("1 of 6 files failed, more than --max-failed 0 allows: exit 3"),
+        "{stderr}"
+    );
     let json: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(out.path().join("convert-report.json")).unwrap(),
     )
@@ -289,6 +294,55 @@ fn binary_exits_1_on_a_bad_file_and_converts_the_rest() {
     );
     // Plain progress lines (stderr is not a TTY here).
     assert!(stderr.contains("[1/6]"), "{stderr}");
+}
+
+/// The exit rule (docs/convert.md#exit-status): 0 when the failed files are within
+/// `--max-failed` (a count or a percentage of the inputs), 3 when more failed (the batch
+/// finished, the failed file still named), 1 when the job itself failed, 2 for a bad value.
+#[test]
+fn max_failed_sets_the_exit_code_and_bad_values_are_usage_errors() {
+    let input = input_dir(true);
+    let out = tempfile::tempdir().unwrap();
+    let run = |extra: &[&str], out: &Path| {
+        let o = Command::new(env!("CARGO_BIN_EXE_freexo"))
+            .args(["convert", "--quiet", "-o"])
+            .arg(out)
+            .arg(input.path())
+            .args(extra)
+            .output()
+            .unwrap();
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    // 1 of 6 inputs fails: 16.7 %.
+    for (tolerance, code) in [("0", 3), ("1", 0), ("16%", 3), ("17%", 0), ("100%", 0)] {
+        let (got, stderr) = run(&["--max-failed", tolerance], out.path());
+        assert_eq!(got, Some(code), "--max-failed {tolerance}: {stderr}");
+        assert!(stderr.contains("broken.trc"), "{stderr}");
+        let verdict = if code == 0 { "within" } else { "more than" };
+        assert!(
+            stderr.contains(&format!(
+                "1 of 6 files failed, {verdict} --max-failed {tolerance}"
+            )),
+            "{stderr}"
+        );
+    }
+    for bad in ["-1", "abc", "150%", "2.5"] {
+        let (got, stderr) = run(&["--max-failed", bad], out.path());
+        assert_eq!(got, Some(2), "--max-failed {bad}: {stderr}");
+        assert!(
+            stderr.contains(&format!("`{bad}`: expected a count of files")),
+            "{stderr}"
+        );
+    }
+    // The job itself failing (an output folder that cannot be created) is 1, whatever the
+    // tolerance.
+    let file = out.path().join("a-file");
+    std::fs::write(&file, "").unwrap();
+    let (got, stderr) = run(&["--max-failed", "100%"], &file.join("out"));
+    assert_eq!(got, Some(1), "{stderr}");
 }
 
 #[test]

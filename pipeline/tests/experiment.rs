@@ -1,8 +1,8 @@
 //! `freexo train` and `freexo evaluate` on generated angles files: exit codes, schemas,
 //! numbers in range, scores equal to a direct computation, clear errors on bad inputs.
 
-use arrow::array::{ArrayRef, Float64Array, Int64Array, RecordBatch};
-use arrow::datatypes::{DataType, Field, Schema};
+use arrow_array::{ArrayRef, Float64Array, Int64Array, RecordBatch};
+use arrow_schema::{DataType, Field, Schema};
 use freexo_pipeline::experiment::frames::{EvaluateSummary, PredictionFrames};
 use freexo_pipeline::experiment::io::{Table, write_parquet};
 use freexo_pipeline::schema::predictions_schema;
@@ -450,4 +450,249 @@ fn ik_tick_interpolation_follows_fmpy_and_holds_gaps() {
     assert_eq!(interpolate_at(&time_s, &rows, 0.02), None);
     // Outside the table: the first / last row held.
     assert_eq!(interpolate_at(&time_s, &rows, -1.0), rows[0]);
+}
+
+/// The training fallbacks made to happen: a reduced grid, the sample cap, grouped CV on one
+/// trial (time blocks), the toolbox's shuffled k-fold, an optimum on the grid's edge. Each is
+/// in the model file's `warnings` (and `GirdleModel::doc`) and printed by the command.
+#[test]
+fn training_warnings_reach_the_model_file_and_the_cli() {
+    use freexo_core::mlssvr::{Grid, MlsSvrParams};
+    use freexo_pipeline::experiment::training::grid_edges;
+    let dir = tempfile::tempdir().unwrap();
+    let (s1, _) = dataset(dir.path());
+    let model = dir.path().join("model.json");
+    // One trial (grouped CV → time blocks), 1200 samples capped at 300, a 2 × 2 × 2 grid whose
+    // γ axis stops far below the optimum of this smooth rhythm.
+    let options = [
+        "--max-samples",
+        "300",
+        "--grid-gamma",
+        "0.001,0.002",
+        "--grid-lambda",
+        "0.25,4",
+        "--grid-p",
+        "0.5,2",
+    ];
+    let out = train(&model, &options, &s1[..1]);
+    assert_ok(&out);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    let warnings: Vec<String> = serde_json::from_value(doc["warnings"].clone()).unwrap();
+    println!("{warnings:#?}");
+    let stride = doc["training"]["stride"].as_u64().unwrap();
+    let n_used = doc["training"]["n_used"].as_u64().unwrap();
+    let expected = [
+        format!(
+            "training: subsampled to {n_used} of 1200 samples (stride {stride}, --max-samples 300)"
+        ),
+        format!(
+            "training: reduced grid of 8 points (the toolbox grid has {})",
+            Grid::toolbox().len()
+        ),
+        "training: grouped cross-validation with one trial: 5 contiguous time blocks are the folds"
+            .to_string(),
+    ];
+    for w in &expected {
+        assert!(warnings.contains(w), "{w} not in {warnings:?}");
+        assert!(
+            stderr.contains(&format!("warning: {w}")),
+            "{w} not printed:\n{stderr}"
+        );
+    }
+    let edge = warnings
+        .iter()
+        .find(|w| w.starts_with("training: grid optimum on the grid's edge ("))
+        .unwrap_or_else(|| panic!("{warnings:?}"));
+    assert!(edge.contains("γ = 0.002 (largest)"), "{edge}");
+    // The loaded model holds the same list.
+    let loaded = freexo_pipeline::experiment::model_file::GirdleModel::read(&model).unwrap();
+    assert_eq!(loaded.doc.warnings, warnings);
+    // The toolbox's shuffled k-fold.
+    let out = train(
+        &model,
+        &[
+            "--cv",
+            "kfold",
+            "--max-samples",
+            "0",
+            "--grid-gamma",
+            "1,64",
+            "--grid-lambda",
+            "1",
+            "--grid-p",
+            "1",
+        ],
+        &s1[..2],
+    );
+    assert_ok(&out);
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    let w = doc["warnings"].to_string();
+    assert!(
+        w.contains("training: shuffled 5-fold cross-validation (--cv kfold)"),
+        "{w}"
+    );
+    assert!(!w.contains("subsampled"), "no cap, no subsampling: {w}");
+    // Fixed hyper-parameters on all samples: nothing to warn about.
+    let out = train(
+        &model,
+        &[&FIXED[..], &["--max-samples", "0"]].concat(),
+        &s1[..2],
+    );
+    assert_ok(&out);
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    assert_eq!(doc["warnings"], serde_json::json!([]));
+    // The edge rule itself: an end of an axis of ≥ 2 values, powers of two as such.
+    let grid = Grid::new(vec![2.0, 4.0, 8.0], vec![0.5], vec![1.0, 3.0]).unwrap();
+    let at = |g: f64, p: f64| grid_edges(&grid, &MlsSvrParams::default().gamma(g).lambda(0.5).p(p));
+    assert_eq!(at(8.0, 1.0), ["γ = 2^3 (largest)", "p = 2^0 (smallest)"]);
+    assert!(at(4.0, 2.0).is_empty());
+}
+
+/// The IK fallbacks made to happen on one trial: a model trained on a narrower humerus range
+/// (CTPPG: rhythm extension; J-IK: extrapolation), a tight θ4 limit (clamped solutions), θb
+/// missing on some frames (targets from the measured wrist) and both missing on others (no
+/// target). In the `.ik.parquet`'s `freexo.warnings`, in `ik.json` and on stderr (and each
+/// run's own list reads back from the file).
+#[test]
+fn ik_warnings_reach_the_file_the_summary_and_the_cli() {
+    use freexo_pipeline::experiment::angles::AnglesTrial;
+    use freexo_pipeline::experiment::frames::IkFrames;
+    use freexo_pipeline::experiment::ik_run::{SolverChoice, run_trial};
+    use freexo_pipeline::experiment::model_file::GirdleModel;
+    let dir = tempfile::tempdir().unwrap();
+    let (s1, _) = dataset(dir.path());
+    let model = dir.path().join("model.json");
+    let options = [
+        "--gamma",
+        "1024",
+        "--lambda",
+        "0.25",
+        "--p",
+        "2",
+        "--max-samples",
+        "300",
+    ];
+    // clean_table and reach_to_mouth only: φpo up to ≈ 1.1 rad; touch head reaches ≈ 1.3.
+    assert_ok(&train(&model, &options, &[&s1[0], &s1[1]]));
+    let trial_path = dir.path().join("s2_touch_head.angles.parquet");
+    write_angles(&trial_path, 3, 1, None, 240);
+    let gm = GirdleModel::read(&model).unwrap();
+    // A θ4 upper limit inside the trial's θb4 range (0.2 … 0.8 rad).
+    let mut spec = freexo_core::KinematicModel::free_default().spec().clone();
+    spec.joints[3].upper_rad = 0.4;
+    let kin = freexo_core::KinematicModel::new(spec).unwrap();
+    let mut trial = AnglesTrial::read(&trial_path).unwrap();
+    // Wrist poses = FK(θb) of the default model; θb3…θb7 gone on frames 10..20 (targets from
+    // the wrist there), θb and the wrist both gone on frames 30..35 (no target).
+    let free = freexo_core::KinematicModel::free_default();
+    let mut data = freexo_core::Data::new(&free);
+    let tb = trial.theta_b.clone().unwrap();
+    trial.wrist = Some(
+        tb.iter()
+            .map(|q| {
+                freexo_core::forward_kinematics(
+                    &free,
+                    &mut data,
+                    &freexo_core::model::Joints::from_row_slice(q),
+                );
+                let p = data.wrist_pose();
+                let t = p.translation.vector;
+                let r = p.rotation.quaternion();
+                ([t.x, t.y, t.z], [r.w, r.i, r.j, r.k])
+            })
+            .collect(),
+    );
+    let theta_b = trial.theta_b.as_mut().unwrap();
+    for q in &mut theta_b[10..20] {
+        q[2..].fill(f64::NAN);
+    }
+    for q in &mut theta_b[30..35] {
+        q[2..].fill(f64::NAN);
+    }
+    for w in &mut trial.wrist.as_mut().unwrap()[30..35] {
+        *w = ([f64::NAN; 3], [f64::NAN; 4]);
+    }
+    let runs = run_trial(&gm, &kin, &trial, SolverChoice::Both).unwrap();
+    for r in &runs {
+        println!("{}: {:#?}", r.solver, r.warnings);
+    }
+    let (ct, jk) = (&runs[0], &runs[1]);
+    assert_eq!((ct.solver.as_str(), jk.solver.as_str()), ("ctppg", "jik"));
+    for r in [ct, jk] {
+        assert!(
+            r.warnings.contains(
+                &"IK: 5 of 240 frames have no wrist target (gaps): no solution there".to_string()
+            ),
+            "{:?}",
+            r.warnings
+        );
+        assert!(r.warnings.contains(&"IK: wrist target from the measured wrist on 10 of 240 frames (θb3…θb7 missing there)".to_string()), "{:?}", r.warnings);
+        let limits = r
+            .warnings
+            .iter()
+            .find(|w| w.starts_with(&format!("IK {}: a joint ended on its limit in ", r.solver)))
+            .unwrap_or_else(|| panic!("{:?}", r.warnings));
+        assert!(limits.contains("θ4 "), "{limits}");
+        // Checked against the table: θ4 sits on 0.4 rad where the warning counts it.
+        let on_limit = r.theta.iter().filter(|t| (t[3] - 0.4).abs() < 1e-9).count();
+        assert!(on_limit > 0, "{}: θ4 never on its limit", r.solver);
+    }
+    let box_ = freexo_core::mlssvr::surrogate::support_box(&gm.mlssvr).unwrap();
+    let outside = trial
+        .humerus
+        .iter()
+        .filter(|x| (0..2).any(|a| x[a] < box_.0[a] || x[a] > box_.1[a]))
+        .count();
+    assert!(outside > 0, "the test trial must leave the training box");
+    let extrap =
+        format!("in {outside} of 240 frames: girdle targets extrapolated by the MLS-SVR there");
+    assert!(
+        jk.warnings.iter().any(|w| w
+            .starts_with("IK jik: humerus outside the model's training box")
+            && w.ends_with(&extrap)),
+        "{:?} ({extrap})",
+        jk.warnings
+    );
+    assert!(
+        ct.warnings.iter().any(|w| w
+            .starts_with("IK ctppg: humerus outside the model's training box")
+            && w.ends_with("girdle target from the rhythm extension there")),
+        "{:?}",
+        ct.warnings
+    );
+    // The file: every run's warnings once, in `freexo.warnings`; each run reads its own back.
+    let batch = IkFrames::to_batch(&runs);
+    let file_path = dir.path().join("t.ik.parquet");
+    write_parquet(&file_path, &batch).unwrap();
+    let t = Table::read(&file_path).unwrap();
+    let file: Vec<String> = serde_json::from_str(t.metadata("freexo.warnings").unwrap()).unwrap();
+    for w in ct.warnings.iter().chain(&jk.warnings) {
+        assert!(file.contains(w), "{w} not in the file");
+    }
+    let back = IkFrames::from_table(&t).unwrap();
+    assert_eq!(back[0].warnings, ct.warnings);
+    assert_eq!(back[1].warnings, jk.warnings);
+    // The command: `ik.json` and stderr, prefixed with the trial.
+    let ik_dir = dir.path().join("ik");
+    let out = freexo(&["ik", "--model", s(&model), "-o", s(&ik_dir), s(&trial_path)]);
+    assert_ok(&out);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let summary: freexo_pipeline::experiment::frames::IkSummary =
+        serde_json::from_str(&std::fs::read_to_string(ik_dir.join("ik.json")).unwrap()).unwrap();
+    let ext = summary
+        .warnings
+        .iter()
+        .find(|w| w.starts_with("s2_touch_head: IK jik: humerus outside the model's training box"))
+        .unwrap_or_else(|| panic!("{:?}", summary.warnings));
+    assert!(stderr.contains(&format!("warning: {ext}")), "{stderr}");
+    let t = Table::read(&ik_dir.join("s2_touch_head.ik.parquet")).unwrap();
+    assert!(
+        t.metadata("freexo.warnings")
+            .unwrap()
+            .contains("IK jik: humerus outside")
+    );
 }

@@ -1,8 +1,8 @@
 //! `freexo mcap`: markers, angles, predictions and IK of a generated trial, read back with the
 //! Rust `mcap` reader and with the Python `mcap` package (skipped with a message if no venv).
 
-use arrow::array::{ArrayRef, Float64Array, Int64Array, RecordBatch, StringArray};
-use arrow::datatypes::{DataType, Field, Schema};
+use arrow_array::{ArrayRef, Float64Array, Int64Array, RecordBatch, StringArray};
+use arrow_schema::{DataType, Field, Schema};
 use freexo_pipeline::experiment::frames::{IkFrames, PredictionFrames};
 use freexo_pipeline::experiment::io::write_parquet;
 use std::collections::BTreeMap;
@@ -110,6 +110,7 @@ fn write_inputs(dir: &Path) -> Vec<PathBuf> {
         e_pos_m: vec![1e-3; N],
         iterations: vec![3; N],
         converged: vec![true; N],
+        warnings: vec![],
     };
     let ik = dir.join("s2_touch_head.ik.parquet");
     write_parquet(&ik, &IkFrames::to_batch(&[run("ctppg"), run("jik")])).unwrap();

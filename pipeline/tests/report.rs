@@ -65,6 +65,7 @@ fn ik(motion: &str, solver: &str, scale: f64) -> IkFrames {
         e_pos_m: vec![2e-3; n],
         iterations: (0..n as u32).map(|i| 2 + i % 3).collect(),
         converged: vec![true; n],
+        warnings: vec![],
     }
 }
 
@@ -132,6 +133,7 @@ fn write_inputs(dir: &Path) {
             .map(|r| IkSummaryRow::from_runs(&r.motion, &r.solver, &[r]))
             .collect(),
         ik_files: vec![],
+        warnings: vec![],
     };
     // A figure with no finite sample is NaN: written as null, read back as NaN.
     summary.rows[0].max_e_arm_baseline_rad = f64::NAN;
@@ -246,12 +248,14 @@ fn report_cli_exit_codes_and_bad_inputs() {
 
     // A Parquet file that is not a freexo evaluate/ik table: error naming file and field.
     let bad = dir.path().join("bad.parquet");
-    let schema = std::sync::Arc::new(arrow::datatypes::Schema::new(vec![
-        arrow::datatypes::Field::new("x", arrow::datatypes::DataType::Float64, false),
-    ]));
-    let batch = arrow::array::RecordBatch::try_new(
+    let schema = std::sync::Arc::new(arrow_schema::Schema::new(vec![arrow_schema::Field::new(
+        "x",
+        arrow_schema::DataType::Float64,
+        false,
+    )]));
+    let batch = arrow_array::RecordBatch::try_new(
         schema,
-        vec![std::sync::Arc::new(arrow::array::Float64Array::from(vec![
+        vec![std::sync::Arc::new(arrow_array::Float64Array::from(vec![
             1.0,
         ]))],
     )

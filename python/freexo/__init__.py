@@ -10,6 +10,8 @@ Polars, DuckDB and Spark take them as they are.
 - :class:`GirdleModel` — ``GirdleModel.load(path).predict(phi_po, phi_az)``.
 - :func:`ik` — ``freexo ik`` on one trial's angles.
 - :class:`FreexoError` and its subclasses — the library's errors, with its messages.
+- :class:`FreexoWarning` — every fallback or degraded method taken for a file, also in the
+  result's ``freexo.warnings`` metadata.
 
 Units: lengths m, angles rad, time s; the lab frame is Z-up; angles tables are in the ISB
 thorax frame. ``freexo.spark`` and ``freexo.ray`` convert whole studies on those engines.
@@ -20,6 +22,7 @@ from ._native import (
     FileError,
     FormatError,
     FreexoError,
+    FreexoWarning,
     GirdleModel,
     MissingMarkerError,
     NoUsableFramesError,
@@ -39,6 +42,7 @@ __all__ = [
     "FileError",
     "FormatError",
     "FreexoError",
+    "FreexoWarning",
     "GirdleModel",
     "MissingMarkerError",
     "NoUsableFramesError",

@@ -13,6 +13,12 @@ Output of ``convert INPUT... -o OUT``:
 - ``OUT/errors/`` — one row per file that failed (path, message: ``freexo convert``'s);
 - with ``--angles``: ``OUT/angles/subject=…/trial=…/`` (``path`` + the angles columns of
   ``freexo angles``) and ``OUT/angles_errors/`` (path, message).
+
+Exit status (the rule of ``freexo convert``, docs/convert.md#exit-status): 0 when every file
+was handled and the failed ones are within ``--max-failed N|P%`` (default 0), 3 when more
+failed (the outputs of the good files complete, every failed file in ``errors`` /
+``angles_errors``), 1 when the job itself failed (an exception: the output not writable, the
+engine aborted), 2 for a usage error.
 """
 
 from __future__ import annotations
@@ -64,9 +70,28 @@ class Summary:
             s += f", angles failed for {self.angles_failed}"
         return s
 
-    def exit_code(self) -> int:
-        return 1 if self.failed or self.angles_failed else 0
+    def exit_status(self, max_failed: str = "0"):
+        """(exit code, the line to print after :meth:`line` or None) under ``--max-failed``
+        (``freexo._native.exit_status``, the CLI's rule): the inputs are the files that
+        converted or failed, the failed ones those in ``errors`` and in ``angles_errors``
+        (a file that does not convert has no angles row, so none counts twice)."""
+        return _native.exit_status(
+            max_failed, self.converted + self.failed, self.failed + self.angles_failed
+        )
 
+    def exit_code(self, max_failed: str = "0") -> int:
+        """0 when the failed files are within ``max_failed``, else 3 (:meth:`exit_status`)."""
+        return self.exit_status(max_failed)[0]
+
+
+def max_failed(value: str) -> str:
+    """The argparse type of ``--max-failed``: ``value`` when it is a count (``4``) or a
+    percentage of the inputs (``5%``), else a usage error naming it."""
+    try:
+        _native.exit_status(value, 0, 0)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return value
 
 
 def check_workers_can_import(cwd: Optional[str] = None) -> None:
@@ -254,8 +279,9 @@ def angles_table(table: pa.Table, opts: Options) -> pa.Table:
     return _native.engine_angles(paths, contents, **opts.angles_kwargs())
 
 
-def parser(engine: str, extra=None) -> argparse.ArgumentParser:
-    """The ``convert`` command line; ``extra(subparser)`` adds the engine's own options."""
+def parser(engine: str, extra=None, more=None) -> argparse.ArgumentParser:
+    """The ``convert`` command line; ``extra(subparser)`` adds the engine's own options,
+    ``more(subparsers)`` its other commands."""
     p = argparse.ArgumentParser(
         prog=f"python -m freexo.{engine}",
         description=f"freexo on {engine.capitalize()}: convert whole studies (see docs/cluster.md).",
@@ -268,8 +294,18 @@ def parser(engine: str, extra=None) -> argparse.ArgumentParser:
     c.add_argument("--motive-up", default="y", choices=["y", "z"])
     c.add_argument("--angles", action="store_true", help="also compute angles per session")
     c.add_argument("--side", default="right", choices=["right", "left"])
+    c.add_argument(
+        "--max-failed",
+        type=max_failed,
+        default="0",
+        metavar="N|P%",
+        help="how many files may fail before the exit code is 3: a count or a percentage of "
+        "the inputs (default 0; docs/convert.md#exit-status)",
+    )
     if extra:
         extra(c)
+    if more:
+        more(sub)
     return p
 
 
@@ -277,6 +313,11 @@ def options(args: argparse.Namespace) -> Options:
     return Options(markers=args.markers, motive_up=args.motive_up, angles=args.angles, side=args.side)
 
 
-def report(summary: Summary) -> int:
+def report(summary: Summary, max_failed: str = "0") -> int:
+    """Prints the summary (and, when files failed, the verdict under ``max_failed``) on
+    stderr; returns the exit code."""
+    code, verdict = summary.exit_status(max_failed)
     print(summary.line(), file=sys.stderr)
-    return summary.exit_code()
+    if verdict:
+        print(verdict, file=sys.stderr)
+    return code

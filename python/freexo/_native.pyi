@@ -34,6 +34,14 @@ class NoUsableFramesError(FreexoError):
 class ComputeError(FreexoError):
     """An error from the kinematics / model core, with the file it concerns."""
 
+class FreexoWarning(UserWarning):
+    """A fallback or degraded method taken for a file, message ``<source>: <warning>``.
+
+    ``read*``, ``angles`` and ``ik`` issue one per entry of their result's ``freexo.warnings``
+    schema metadata (a JSON array, as in the files ``freexo`` writes) when they return.
+    ``warnings.simplefilter("error", freexo.FreexoWarning)`` turns them into exceptions.
+    """
+
 def read(
     source: Source,
     *,
@@ -56,6 +64,8 @@ def read(
     is the path recorded in the metadata and in errors (default: the path, or ``<bytes>``).
 
     Raises ``FormatError`` (bad content), ``FileError`` (unreadable file), ``TypeError``.
+    Issues a ``FreexoWarning`` per reader note (``freexo.warnings``: units assumed, frames
+    dropped, labels renamed, …).
     """
 
 def read_analog(
@@ -101,7 +111,9 @@ def angles(
 
     ``Oc`` is fitted once per subject and session (the calibration trial when present), as
     the command does; ``oc`` (thorax frame, m) overrides it. The first failing source raises
-    its error (``MissingMarkerError``, ``NoUsableFramesError``, ``FormatError``…).
+    its error (``MissingMarkerError``, ``NoUsableFramesError``, ``FormatError``…). Every
+    fallback or degraded method (Oc from SC, a GH estimate, gap filling, …) is in each
+    table's ``freexo.warnings`` metadata and issued as a ``FreexoWarning``.
     """
 
 class GirdleModel:
@@ -122,6 +134,9 @@ class GirdleModel:
     @property
     def filter_hz(self) -> Optional[float]:
         """The offline low-pass cutoff of ``freexo evaluate``, Hz (None = off)."""
+    @property
+    def warnings(self) -> list[str]:
+        """The training's fallbacks and degraded methods, as ``freexo train`` recorded them."""
     def to_json(self) -> str:
         """The model document as JSON."""
 
@@ -133,7 +148,8 @@ def ik(
     kinematic_model: Optional[PathLike] = None,
 ) -> pa.Table:
     """``freexo ik`` on one trial: the table of ``<trial>.ik.parquet`` (θ1…θ7 [rad], errors
-    [rad, m], iterations, convergence per frame and solver)."""
+    [rad, m], iterations, convergence per frame and solver). Its ``freexo.warnings`` metadata
+    (rhythm extension, clamped joints, …) is also issued as ``FreexoWarning``s."""
 
 def engine_convert(
     paths: pa.Array, contents: pa.Array, *, markers: Optional[str] = None, motive_up: str = "y"
@@ -141,6 +157,12 @@ def engine_convert(
     """Map step of ``freexo.spark`` / ``freexo.ray``, each file parsed once: its marker rows
     plus ``path``, ``subject``, ``trial`` (dictionary-encoded), and one row per file
     (metadata or error)."""
+
+def exit_status(max_failed: str, inputs: int, failed: int) -> Tuple[int, Optional[str]]:
+    """The exit rule of ``freexo convert --max-failed N|P%`` for the Spark and Ray
+    conversions: (0 when ``failed`` of the ``inputs`` handled is within ``max_failed``, else
+    3; the line to print after the summary, None when no file failed). Raises ``ValueError``
+    naming a bad ``max_failed`` (``-1``, ``abc``, ``150%``)."""
 
 def version() -> str:
     """``freexo-pipeline <version>`` of the Rust library."""

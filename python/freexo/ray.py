@@ -1,6 +1,7 @@
 """freexo on Ray Data: a whole study converted by the Rust reader in Ray's write tasks.
 
     python -m freexo.ray convert INPUT... -o OUT [--num-cpus 2] [--blocks N] [--angles]
+        [--max-failed N|P%]
 
 or :func:`convert` from a driver that called ``ray.init``. Files are read with
 ``ray.data.read_binary_files(..., include_paths=True)`` (every file; recognised by content as
@@ -175,7 +176,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         summary = convert(args.inputs, args.out, _engines.options(args), args.blocks)
     finally:
         ray.shutdown()
-    return _engines.report(summary)
+    return _engines.report(summary, args.max_failed)
 
 
 if __name__ == "__main__":

@@ -1,8 +1,11 @@
 """freexo on Apache Spark: a whole study converted by the Rust reader inside ``mapInArrow``.
 
-    python -m freexo.spark convert INPUT... -o OUT [--master local[2]] [--writer freexo|spark] [--angles]
+    python -m freexo.spark convert INPUT... -o OUT [--master local[2]] [--writer freexo|spark]
+        [--angles] [--max-failed N|P%]
+    spark-submit [OPTIONS] "$(python -m freexo.spark driver-path)" convert INPUT... -o OUT ...
 
-or, from a job that has a session, :func:`convert`. Spark's ``binaryFile`` source lists the
+or, from a job that has a session, :func:`convert`. ``driver-path`` prints the file
+spark-submit runs (:data:`DRIVER`, shipped in the wheel). Spark's ``binaryFile`` source lists the
 files (recursive; every file, recognised by content as ``freexo convert`` does: other files
 are ignored) and splits them into tasks; each partition is converted with ``mapInArrow``,
 each file parsed once. By default (``--writer freexo``) each task reads its files and writes
@@ -21,12 +24,19 @@ from __future__ import annotations
 
 import os
 import sys
+from pathlib import Path
 from typing import Optional, Sequence
 
 import pyarrow as pa
 
 from . import _engines
 from ._engines import PARTITION, Options, Summary
+
+
+#: The driver script for ``spark-submit`` (``from freexo.spark import main``), alone in its
+#: folder so that the folder Python puts first on ``sys.path`` shadows no package; printed by
+#: ``python -m freexo.spark driver-path``.
+DRIVER = Path(__file__).resolve().parent / "submit" / "spark_driver.py"
 
 
 def _spark_schema(schema: pa.Schema):
@@ -219,7 +229,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             "(freexo, default) or Spark (binaryFile's bytes, Spark's Parquet writer)",
         )
 
-    args = _engines.parser("spark", extra).parse_args(argv)
+    def more(sub):
+        sub.add_parser("driver-path", help="print the path of the driver script for spark-submit")
+
+    args = _engines.parser("spark", extra, more).parse_args(argv)
+    if args.command == "driver-path":
+        print(DRIVER)
+        return 0
     # Under spark-submit the JVM is already up (and its master set): keep it.
     under_submit = "PYSPARK_GATEWAY_PORT" in os.environ
     spark = session(args.master or (None if under_submit else "local[2]"))
@@ -227,7 +243,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         summary = convert(spark, args.inputs, args.out, _engines.options(args), args.writer)
     finally:
         spark.stop()
-    return _engines.report(summary)
+    return _engines.report(summary, args.max_failed)
 
 
 if __name__ == "__main__":

@@ -6,9 +6,16 @@
 //! the error (a `freexo.FreexoError` subclass carrying the library's message, which names the
 //! file, the field and the value). The Python package `freexo` (`python/freexo/`) re-exports
 //! these names with their documentation and type stubs.
+//!
+//! Warnings (`freexo_pipeline::warnings`: every fallback or degraded method) reach Python
+//! twice: in each returned table's schema metadata under `freexo.warnings` (a JSON array, as
+//! in the files the command writes), and as one `freexo.FreexoWarning` (a `UserWarning`) per
+//! warning, issued when the function returns, message `<source>: <warning>`.
 
-use arrow::array::{Array, ArrayRef, AsArray, RecordBatch};
-use arrow::datatypes::{DataType, Float64Type, SchemaRef};
+use arrow_array::cast::AsArray;
+use arrow_array::types::Float64Type;
+use arrow_array::{Array, ArrayRef, RecordBatch};
+use arrow_schema::{DataType, SchemaRef};
 use freexo_pipeline::angles::inputs::{compute_inputs, read_input};
 use freexo_pipeline::angles::{AnglesOptions, GhMethod};
 use freexo_pipeline::convert::{self, ConvertSettings};
@@ -74,6 +81,52 @@ pyo3::create_exception!(
     FreexoError,
     "An error from the kinematics / model core (with the file it concerns)."
 );
+
+pyo3::create_exception!(
+    freexo,
+    FreexoWarning,
+    pyo3::exceptions::PyUserWarning,
+    "A fallback or degraded method freexo took for a file (the message names the file and what was done); the same text is in the result's `freexo.warnings` metadata."
+);
+
+/// Issues one [`FreexoWarning`] per warning, message `<source>: <warning>` (stack level 1:
+/// the Python line that called the function). Errs when a filter turns warnings into errors.
+fn warn_all(py: Python<'_>, source: &str, warnings: &[String]) -> PyResult<()> {
+    let category = py.get_type::<FreexoWarning>();
+    for w in warnings {
+        let text = format!("{source}: {w}").replace('\0', "\\0");
+        let msg = std::ffi::CString::new(text).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        PyErr::warn(py, category.as_any(), &msg, 1)?;
+    }
+    Ok(())
+}
+
+/// The warnings a table's schema metadata holds (`freexo.warnings`, a JSON array; none when
+/// absent), and its source (`freexo.source_path`, else `default`).
+fn table_warnings(schema: &arrow_schema::Schema, default: &str) -> (String, Vec<String>) {
+    let meta = schema.metadata();
+    let warnings = meta
+        .get(freexo_pipeline::schema::keys::WARNINGS)
+        .and_then(|w| serde_json::from_str(w).ok())
+        .unwrap_or_default();
+    let source = meta
+        .get(freexo_pipeline::schema::keys::SOURCE_PATH)
+        .cloned()
+        .unwrap_or_else(|| default.to_string());
+    (source, warnings)
+}
+
+/// A table to pyarrow after issuing the [`FreexoWarning`]s of its metadata.
+fn warned_pyarrow(
+    py: Python<'_>,
+    schema: SchemaRef,
+    batches: Vec<RecordBatch>,
+    default_source: &str,
+) -> PyResult<Py<PyAny>> {
+    let (source, warnings) = table_warnings(&schema, default_source);
+    warn_all(py, &source, &warnings)?;
+    to_pyarrow(py, schema, batches)
+}
 
 /// The library error as the matching Python exception, with the library's message.
 fn py_err(e: Error) -> PyErr {
@@ -181,7 +234,7 @@ fn read(
             convert::markers_table(&src)
         })
         .map_err(py_err)?;
-    to_pyarrow(py, schema, batches)
+    warned_pyarrow(py, schema, batches, "<bytes>")
 }
 
 /// read_analog(source, *, format=None, markers=None, motive_up="y", name=None) -> pyarrow.Table | None
@@ -246,7 +299,7 @@ fn optional_table(
     let t = py
         .detach(|| table(&parse_source(source, name, format, settings)?))
         .map_err(py_err)?;
-    t.map(|(schema, batches)| to_pyarrow(py, schema, batches))
+    t.map(|(schema, batches)| warned_pyarrow(py, schema, batches, "<bytes>"))
         .transpose()
 }
 
@@ -371,7 +424,7 @@ fn angles(
     let read = settings(None, motive_up)?.read_options();
     let opts = AnglesArgs::new(markers, side, oc, model, gh, fill_gaps)?;
     let tables = py
-        .detach(|| -> Result<Vec<RecordBatch>, Error> {
+        .detach(|| -> Result<Vec<(String, RecordBatch)>, Error> {
             let (preset, base) = opts.options()?;
             let recs: Vec<(PathBuf, Result<Recording, Error>)> = inputs
                 .into_iter()
@@ -397,13 +450,16 @@ fn angles(
                 .collect();
             compute_inputs(recs, preset.as_ref(), &base)
                 .into_iter()
-                .map(|t| t?.to_arrow())
+                .map(|t| {
+                    let t = t?;
+                    Ok((t.meta.source.clone(), t.to_arrow()?))
+                })
                 .collect()
         })
         .map_err(py_err)?;
     tables
         .into_iter()
-        .map(|b| to_pyarrow(py, b.schema(), vec![b]))
+        .map(|(source, b)| warned_pyarrow(py, b.schema(), vec![b], &source))
         .collect()
 }
 
@@ -414,12 +470,13 @@ fn angles_trial(py: Python<'_>, o: &Bound<'_, PyAny>) -> PyResult<AnglesTrial> {
         let (batches, schema) = table.into_inner();
         return py
             .detach(|| {
-                let batch = arrow::compute::concat_batches(&schema, &batches).map_err(|e| {
-                    Error::Parquet {
-                        path: "<table>".into(),
-                        message: e.to_string(),
-                    }
-                })?;
+                let batch =
+                    arrow_select::concat::concat_batches(&schema, &batches).map_err(|e| {
+                        Error::Parquet {
+                            path: "<table>".into(),
+                            message: e.to_string(),
+                        }
+                    })?;
                 AnglesTrial::from_batch(batch)
             })
             .map_err(py_err);
@@ -519,6 +576,13 @@ impl GirdleModel {
         self.inner.doc.filter_hz
     }
 
+    /// The training's fallbacks and degraded methods (subsampling, a reduced grid, an optimum
+    /// on the grid's edge, the fold scheme), as `freexo train` recorded them.
+    #[getter]
+    fn warnings(&self) -> Vec<String> {
+        self.inner.doc.warnings.clone()
+    }
+
     /// The model document as JSON (what `freexo train` wrote).
     fn to_json(&self) -> String {
         self.inner.to_json()
@@ -567,7 +631,8 @@ fn ik(
             Ok(IkFrames::to_batch(&runs))
         })
         .map_err(py_err)?;
-    to_pyarrow(py, batch.schema(), vec![batch])
+    let source = trial.path.display().to_string();
+    warned_pyarrow(py, batch.schema(), vec![batch], &source)
 }
 
 /// Runs one of the engines' map steps (`freexo_pipeline::engine`) on the (path, content)
@@ -659,6 +724,19 @@ fn engine_angles(
     to_pyarrow(py, freexo_pipeline::schema::engine_angles(), batches)
 }
 
+/// exit_status(max_failed, inputs, failed) -> (int, str | None)
+///
+/// The exit rule of `freexo convert` and `freexo angles` (`--max-failed N|P%`,
+/// `freexo_pipeline::batch::MaxFailed`) for the Spark and Ray conversions: (0 when the
+/// `failed` files among the `inputs` handled are within `max_failed`, else 3; the line to
+/// print after the summary, None when no file failed). Raises `ValueError` naming a bad
+/// `max_failed` (`-1`, `abc`, `150%`).
+#[pyfunction]
+fn exit_status(max_failed: &str, inputs: usize, failed: usize) -> PyResult<(u8, Option<String>)> {
+    let m: freexo_pipeline::batch::MaxFailed = max_failed.parse().map_err(PyValueError::new_err)?;
+    Ok((m.exit_code(failed, inputs), m.verdict(failed, inputs)))
+}
+
 /// The version of the Rust library (`freexo-pipeline`).
 #[pyfunction]
 fn version() -> &'static str {
@@ -677,6 +755,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(engine_convert, m)?)?;
     m.add_function(wrap_pyfunction!(engine_session_keys, m)?)?;
     m.add_function(wrap_pyfunction!(engine_angles, m)?)?;
+    m.add_function(wrap_pyfunction!(exit_status, m)?)?;
     m.add_function(wrap_pyfunction!(version, m)?)?;
     m.add_class::<GirdleModel>()?;
     for (name, ty) in [
@@ -687,6 +766,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
         ("MissingMarkerError", py.get_type::<MissingMarkerError>()),
         ("NoUsableFramesError", py.get_type::<NoUsableFramesError>()),
         ("ComputeError", py.get_type::<ComputeError>()),
+        ("FreexoWarning", py.get_type::<FreexoWarning>()),
     ] {
         m.add(name, ty)?;
     }

@@ -111,3 +111,22 @@ def dataset_replay(dataset_angles, tmp_path_factory):
         },
     )
     return ik, summary, res, t0, n_ticks
+
+
+# Time per test file (setup + call + teardown of its tests), printed at the end of the run:
+# what docs/contributing.md#what-ci-runs reports as "pytest by file".
+_FILE_SECONDS: dict = {}
+
+
+def pytest_runtest_logreport(report):
+    path = report.nodeid.split("::", 1)[0]
+    _FILE_SECONDS[path] = _FILE_SECONDS.get(path, 0.0) + report.duration
+
+
+def pytest_terminal_summary(terminalreporter):
+    if not _FILE_SECONDS:
+        return
+    terminalreporter.section("time per test file (s)")
+    for path, s in sorted(_FILE_SECONDS.items(), key=lambda kv: -kv[1]):
+        terminalreporter.write_line(f"{s:8.1f}  {path}")
+    terminalreporter.write_line(f"{sum(_FILE_SECONDS.values()):8.1f}  total")

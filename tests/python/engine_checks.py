@@ -41,7 +41,7 @@ def cli_reference(out: Path):
         ["angles", *inputs(), "-o", out / "angles", "--quiet"],
     ):
         r = subprocess.run([str(BIN), *map(str, args)], capture_output=True, text=True)
-        assert r.returncode in (0, 1), r.stderr
+        assert r.returncode in (0, 3), r.stderr  # 3: some file failed (--max-failed 0)
     return {
         "convert": json.loads((out / "convert" / "convert-report.json").read_text()),
         "angles": json.loads((out / "angles" / "angles-report.json").read_text()),
@@ -197,7 +197,45 @@ def test_recordings_and_errors(run):
     out, ref, reports, summary, writer = run
     n_ok, n_failed = check_recordings_and_errors(out, reports["convert"])
     assert (summary.converted, summary.failed) == (n_ok, n_failed)
-    assert n_failed >= 1 and summary.exit_code() == 1
+    assert n_failed >= 1
+
+
+def test_exit_rule_is_the_clis(run):
+    """The engines' exit code under --max-failed is freexo convert's (docs/convert.md#exit-status):
+    3 when more files failed than allowed (default 0), 0 within it; the failed files are
+    those of errors and angles_errors, the inputs those of recordings and errors. On the
+    conversion alone, code and verdict line equal the CLI's for the same files."""
+    from freexo._engines import Summary
+
+    out, ref, reports, summary, writer = run
+    failed = summary.failed + summary.angles_failed
+    inputs_n = summary.converted + summary.failed
+    assert summary.exit_code() == 3
+    assert summary.exit_code(str(failed)) == 0 and summary.exit_code(str(failed - 1)) == 3
+    percent = 100 * failed / inputs_n
+    assert summary.exit_code(f"{percent + 0.01:.2f}%") == 0
+    assert summary.exit_code(f"{percent - 0.01:.2f}%") == 3
+    convert_only = Summary(summary.converted, summary.failed)
+    for tolerance in ("0", str(summary.failed)):
+        code, verdict = convert_only.exit_status(tolerance)
+        cli = subprocess.run(
+            [str(BIN), "convert", *inputs(), "-o", ref / "rule", "--quiet", "--max-failed", tolerance],
+            capture_output=True, text=True,
+        )
+        assert cli.returncode == code and verdict in cli.stderr, (tolerance, verdict, cli.stderr)
+
+
+def check_bad_max_failed(main, out: Path, capsys):
+    """`main([... --max-failed BAD])` is a usage error (exit 2) naming the value, before any
+    engine starts or any output is written."""
+    import pytest
+
+    for bad in ["-1", "abc", "150%"]:
+        with pytest.raises(SystemExit) as e:
+            main(["convert", str(SYNTHETIC), "-o", str(out), "--max-failed", bad])
+        assert e.value.code == 2
+        assert f"`{bad}`: expected a count of files" in capsys.readouterr().err
+    assert not out.exists()
 
 
 def test_angles_equal_freexo_angles(run):

@@ -143,3 +143,18 @@ def test_runnable_example_runs(page, line, text, tmp_path):
         assert page_rows == want_rows, (
             f"{page_id(page)}: the table generated from {m.group(1)} differs from the page "
             f"({len(page_rows)} vs {len(want_rows)} lines); paste the new one:\n" + "\n".join(diff[:5]))
+
+
+def test_conventions_page_is_the_projects_conventions_file():
+    """docs/conventions.md is the public copy of the conventions file the project keeps with its
+    private test data (../shared/reference/CONVENTIONS.md): the page must equal it, below the
+    page's own leading comment, so the two cannot drift."""
+    src = SHARED / "reference" / "CONVENTIONS.md"
+    if not src.exists():
+        pytest.skip(f"{src} absent: nothing to compare docs/conventions.md with")
+    page = (ROOT / "docs" / "conventions.md").read_text(encoding="utf-8")
+    assert page.startswith("<!--"), "docs/conventions.md lost its leading comment"
+    body = page.split("-->\n", 1)[1].lstrip("\n")
+    assert body == src.read_text(encoding="utf-8"), (
+        "docs/conventions.md differs from ../shared/reference/CONVENTIONS.md: copy the file "
+        "again below the page's leading comment")

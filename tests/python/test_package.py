@@ -38,7 +38,7 @@ def converted(tmp_path_factory, name, inputs):
     assert BIN.exists(), f"{BIN} missing: `cargo build --release -p freexo-pipeline`"
     out = tmp_path_factory.mktemp(name)
     r = cli("convert", *inputs, "-o", out, "--quiet")
-    assert r.returncode in (0, 1), r.stderr
+    assert r.returncode in (0, 3), r.stderr  # 3: some file failed (--max-failed 0)
     return out, json.loads((out / "convert-report.json").read_text())
 
 
@@ -124,7 +124,7 @@ def test_bytes_read_like_paths_and_bad_bytes_raise_the_clis_error(real):
     good = next(f for f in report["files"] if f["status"] == "ok")
     t = freexo.read(Path(good["input"]).read_bytes(), name=good["input"])
     same_table(t, Path(good["outputs"][0]))
-    with pytest.raises(freexo.FormatError, match=r"x\.c3d: field `file content`.*not a recognised"):
+    with pytest.raises(freexo.FormatError, match=r"x\.c3d: field `file content`.*not a C3D: byte 2 is 0x01"):
         freexo.read(b"\x00\x01garbage", name="x.c3d")
     with pytest.raises(freexo.FormatError, match="field `format` = trc: the content is c3d"):
         freexo.read(Path(good["input"]), format="trc")
@@ -256,6 +256,78 @@ def test_ik_equals_freexo_ik(cli_angles, tmp_path):
     paths = sorted(SESSION2.glob("*.c3d"))
     table = freexo.angles(paths)[paths.index(SESSION2 / f"{trial}.c3d")]
     same_table(freexo.ik(table, MODEL, solver="ctppg"), tmp_path / f"{trial}.ik.parquet")
+
+
+def _freexo_warnings(record):
+    return [str(w.message) for w in record if issubclass(w.category, freexo.FreexoWarning)]
+
+
+def test_warnings_reach_python(tmp_path):
+    """Every fallback is in the result's `freexo.warnings` schema metadata (as in the CLI's
+    file) and issued as one `freexo.FreexoWarning` each, `<source>: <message>`: a reader's
+    note (`read`), the Oc fallback of a session of one ADL trial (`angles`), the IK's."""
+    import warnings
+
+    assert issubclass(freexo.FreexoWarning, UserWarning)
+    # read: the fixture's header says NumFrames 99, the rows win, with a warning.
+    trc = ROOT / "pipeline" / "tests" / "fixtures" / "arm_comma_m.trc"
+    with pytest.warns(freexo.FreexoWarning, match="NumFrames 99") as rec:
+        t = freexo.read(trc)
+    meta = json.loads(t.schema.metadata[b"freexo.warnings"])
+    assert meta and _freexo_warnings(rec) == [f"{trc}: {m}" for m in meta]
+    # angles: one ADL trial alone is a session of its own: its Oc fit covers too small a patch
+    # of the sphere, is rejected, and SC is used. The CLI's file carries the same list.
+    src = SESSION2 / "session2_touch_head.c3d"
+    pattern = r"session2_touch_head\.c3d: Oc: sphere fit rejected \(coverage 0\.\d{4} < 0\.0100\), SC used"
+    with pytest.warns(freexo.FreexoWarning, match=pattern) as rec:
+        (alone,) = freexo.angles([src])
+    meta = json.loads(alone.schema.metadata[b"freexo.warnings"])
+    assert _freexo_warnings(rec) == [f"{src}: {m}" for m in meta]
+    assert json.loads(alone.schema.metadata[b"freexo.angles"])["warnings"] == meta
+    assert json.loads(alone.schema.metadata[b"freexo.angles"])["oc"]["source"] == "sc_fallback"
+    r = cli("angles", src, "-o", tmp_path / "alone")
+    assert r.returncode == 0, r.stderr
+    assert f"ok {src}: 1 warning: {meta[0]}" in r.stderr, r.stderr
+    cli_file = pq.read_schema(tmp_path / "alone" / "session2_touch_head.angles.parquet")
+    assert json.loads(cli_file.metadata[b"freexo.warnings"]) == meta
+    # The whole session (calibration trial present): nothing to warn about.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", freexo.FreexoWarning)
+        tables = freexo.angles(sorted(SESSION2.glob("*.c3d")))
+    assert all(json.loads(t.schema.metadata[b"freexo.warnings"]) == [] for t in tables)
+    # ik: the table's list, issued the same way (the source is the angles file).
+    with warnings.catch_warnings(record=True) as rec:
+        warnings.simplefilter("always")
+        ik = freexo.ik(alone, MODEL, solver="both")
+    meta = json.loads(ik.schema.metadata[b"freexo.warnings"])
+    trial = src.with_name("session2_touch_head.angles.parquet")
+    assert meta and _freexo_warnings(rec) == [f"{trial}: {m}" for m in meta], (rec, meta)
+    # Filters apply: as errors, the first warning raises.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", freexo.FreexoWarning)
+        with pytest.raises(freexo.FreexoWarning, match="Oc: sphere fit rejected"):
+            freexo.angles([src])
+    assert freexo.GirdleModel.load(MODEL).warnings == []
+
+
+def test_errors_name_what_rules_a_file_out():
+    """A committed C3D cut at test time is a truncated C3D with the byte offsets; a PNG
+    renamed .c3d is named by its signature; the bytes are escaped, never raw."""
+    data = (SESSION2 / "session2_touch_head.c3d").read_bytes()
+    with pytest.raises(freexo.FormatError) as e:
+        freexo.read(data[:300], name="cut.c3d")
+    assert str(e.value) == (
+        "cut.c3d: field `file length` = 300 bytes: truncated C3D: the header is the first 512 "
+        f"bytes and the parameter section (block {data[0]}, header byte 1) starts at byte "
+        f"offset {(data[0] - 1) * 512}, but the file ends at byte offset 300"
+    )
+    png = b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR" + bytes(range(256)) * 4
+    with pytest.raises(freexo.FormatError) as e:
+        freexo.read(png, name="photo.c3d")
+    msg = str(e.value)
+    assert msg.startswith('photo.c3d: field `file content` = "\\x89PNG\\r\\n\\x1a\\n'), msg
+    assert "bytes 1–8 are the signature of a PNG image" in msg, msg
+    assert not any(ord(c) < 32 or c == "\ufffd" for c in msg), repr(msg)
 
 
 def test_help_shows_the_docstrings():

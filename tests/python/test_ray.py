@@ -10,6 +10,7 @@ import ray.data  # noqa: E402
 import engine_checks as ec  # noqa: E402
 from engine_checks import (  # noqa: E402,F401  (the tests, run with this module's `run`)
     test_angles_equal_freexo_angles,
+    test_exit_rule_is_the_clis,
     test_marker_files_have_the_writers_types,
     test_markers_equal_convert_partition,
     test_recordings_and_errors,
@@ -40,3 +41,20 @@ def run(tmp_path_factory):
     t2 = time.perf_counter()
     print(f"\nray: init {t1 - t0:.1f} s, convert + angles twice {t2 - t1:.1f} s")
     return out, ref, reports, summary, "freexo"
+
+
+def test_bad_max_failed_values_are_usage_errors(tmp_path, capsys):
+    ec.check_bad_max_failed(fray.main, tmp_path / "out", capsys)
+
+
+def test_exit_3_when_more_files_fail_than_allowed(tmp_path, capsys):
+    """`python -m freexo.ray convert`'s main end to end (one ray.init): one malformed file of
+    two is more than `--max-failed 0` allows: exit 3, and `errors` names it."""
+    study = tmp_path / "study"
+    study.mkdir()
+    (study / "good.c3d").write_bytes(next(ec.SYNTHETIC.rglob("*.c3d")).read_bytes())
+    (study / "broken.trc").write_text("PathFileType\t4\nDataRate\n")
+    assert fray.main(["convert", str(study), "-o", str(tmp_path / "out"), "--num-cpus", "1"]) == 3
+    assert "1 of 2 files failed, more than --max-failed 0 allows: exit 3" in capsys.readouterr().err
+    errors = ec.pq.read_table(tmp_path / "out" / "errors").to_pylist()
+    assert [ec.local(e["path"]) for e in errors] == [str(study / "broken.trc")]

@@ -43,6 +43,10 @@ pub enum OcSource {
     ScFallback,
     /// Given by the user.
     Explicit,
+    /// The kinematic model's default `Oc`, set by the caller (the angles stage) when the fit
+    /// is rejected or fails and no SC marker exists (reasons in [`OcEstimate::warnings`]).
+    /// [`estimate_oc`] never returns it.
+    ModelDefault,
 }
 
 /// An `Oc` estimate with everything the output metadata records. Thorax frame, metres.
@@ -59,7 +63,8 @@ pub struct OcEstimate {
     pub fit: Option<SphereFit>,
     /// Median over frames of |Oc − SC|, metres, when SC samples were given.
     pub sc_distance_median_m: Option<f64>,
-    /// Why a fit was rejected or kept unchecked.
+    /// Why a fit was rejected or kept unchecked, each reason with its numbers (e.g.
+    /// `coverage 0.0002 < 0.0100`): data for the caller, which decides how to report it.
     pub warnings: Vec<String>,
 }
 
@@ -139,15 +144,17 @@ pub fn estimate_oc(
         match fit_sphere(gh_thorax_m) {
             Ok(f) => Some(f),
             Err(e) => {
-                warnings.push(format!("sphere fit failed: {e}"));
+                // "sphere fit over N points failed: …"
+                warnings.push(e.to_string());
                 None
             }
         }
     };
     if let Some(f) = &fit {
         if f.coverage < opts.min_coverage {
+            // The GH samples span too small a patch of the sphere.
             warnings.push(format!(
-                "coverage {:.4} < {:.4} (GH samples span too small a patch of the sphere)",
+                "coverage {:.4} < {:.4}",
                 f.coverage, opts.min_coverage
             ));
         }

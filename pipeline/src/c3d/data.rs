@@ -211,7 +211,10 @@ pub(crate) fn decode(
     {
         if avail < n_frames {
             warnings.push(format!(
-                "header announces {n_frames} frames but the file holds only {avail}; truncated"
+                "truncated C3D: the header announces {n_frames} frames of {frame_bytes} bytes \
+                 from byte offset {data_off}, but the file ends at byte offset {}: {avail} \
+                 frames read",
+                bytes.len()
             ));
             n_frames = avail;
             layout.n_frames = avail;

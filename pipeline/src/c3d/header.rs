@@ -164,19 +164,32 @@ pub struct Header {
     pub events: Vec<HeaderEvent>,
 }
 
-/// Reads the parameter-section pointer and checks the C3D signature (byte 2 = 0x50).
+/// Reads the parameter-section pointer and checks the C3D signature (byte 2 = 0x50; bytes
+/// numbered from 1 as in the C3D specification). A file with the key but shorter than its
+/// header is a truncated C3D, said with the byte offsets; one that starts with another
+/// format's signature ([`crate::sniff::FOREIGN_SIGNATURES`]) is not a C3D.
 pub(crate) fn param_block(ctx: &Ctx, bytes: &[u8]) -> Result<u8> {
-    if bytes.len() < BLOCK {
+    if let Some((sig, what)) = crate::sniff::foreign_format(bytes) {
         return Err(ctx.malformed(
-            "header",
-            format!("{} bytes", bytes.len()),
-            "a C3D file holds at least one 512-byte header block",
+            "file content",
+            crate::error::shown_bytes(bytes),
+            format!(
+                "not a C3D: bytes 1–{} are the signature of {what}",
+                sig.len()
+            ),
         ));
     }
-    if bytes[1] != 0x50 {
+    let Some(&key) = bytes.get(1) else {
+        return Err(ctx.malformed(
+            "file length",
+            format!("{} bytes", bytes.len()),
+            "truncated C3D: the header is the first 512 bytes",
+        ));
+    };
+    if key != crate::sniff::C3D_KEY {
         return Err(ctx.malformed(
             "header byte 2",
-            format!("0x{:02x}", bytes[1]),
+            crate::error::shown_byte(key),
             "not a C3D file: the key byte must be 0x50",
         ));
     }
@@ -185,6 +198,20 @@ pub(crate) fn param_block(ctx: &Ctx, bytes: &[u8]) -> Result<u8> {
             "header byte 1 (parameter block)",
             "0",
             "the parameter section block number is 1-based",
+        ));
+    }
+    if bytes.len() < BLOCK {
+        return Err(ctx.malformed(
+            "file length",
+            format!("{} bytes", bytes.len()),
+            format!(
+                "truncated C3D: the header is the first {BLOCK} bytes and the parameter section \
+                 (block {}, header byte 1) starts at byte offset {}, but the file ends at byte \
+                 offset {}",
+                bytes[0],
+                (usize::from(bytes[0]) - 1) * BLOCK,
+                bytes.len()
+            ),
         ));
     }
     Ok(bytes[0])

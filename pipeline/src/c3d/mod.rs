@@ -33,10 +33,11 @@ impl Ctx<'_> {
         value: impl Into<String>,
         reason: impl Into<String>,
     ) -> Error {
+        // Values may hold the file's own text (labels, units): escaped and cut, never raw.
         Error::Malformed {
             path: self.path.to_path_buf(),
             field: field.into(),
-            value: value.into(),
+            value: crate::error::shown_text(&value.into(), 80),
             reason: reason.into(),
         }
     }

@@ -131,10 +131,11 @@ pub(crate) fn parse(
     let start = (usize::from(block) - 1) * BLOCK;
     if start + 4 > bytes.len() {
         return Err(ctx.malformed(
-            "header byte 1 (parameter block)",
-            block.to_string(),
+            "file length",
+            format!("{} bytes", bytes.len()),
             format!(
-                "the parameter section would start past the end of the file ({} bytes)",
+                "truncated C3D: the parameter section (block {block}, header byte 1) starts at \
+                 byte offset {start}, but the file ends at byte offset {}",
                 bytes.len()
             ),
         ));

@@ -1,6 +1,6 @@
 //! `freexo angles <markers.parquet|c3d|csv|trc…>... -o OUT [--markers PRESET|FILE]
 //! [--side right|left] [--oc x,y,z] [--model FILE] [--gh METHOD] [--fill-gaps MAX_FRAMES]
-//! [--motive-up y|z] [--motion-map MAP|FILE] [--jobs N] [--quiet]`: one angles Parquet
+//! [--motive-up y|z] [--motion-map MAP|FILE] [--jobs N] [--quiet] [--max-failed N|P%]`: one angles Parquet
 //! per trial ([`crate::schema::angles`]) at `OUT/<relative dir>/<stem>.angles.parquet`, and
 //! `OUT/angles-report.json`. When inputs of one folder share a stem (the same trial exported
 //! as C3D, CSV and TRC) the extension is kept, `<trial>.c3d.angles.parquet`
@@ -68,6 +68,16 @@ pub struct Args {
     /// No progress output.
     #[arg(short, long)]
     pub quiet: bool,
+    /// How many files may fail before the exit code says so (3): a count (`4`) or a
+    /// percentage of the inputs (`5%`). Default 0: any failed file exits 3. The failed files
+    /// are in the summary and the report either way (docs/convert.md#exit-status; `freexo convert`'s rule).
+    #[arg(
+        long,
+        value_name = "N|P%",
+        default_value = "0",
+        allow_hyphen_values = true
+    )]
+    pub max_failed: batch::MaxFailed,
 }
 
 /// Parses `x,y,z` (metres).
@@ -151,7 +161,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let report = run_inputs(&cfg, &inputs, &read, preset.as_ref(), &base);
     eprint!("{}", report.summary_table());
     report.write_json(&cfg)?;
-    Ok(ExitCode::from(report.exit_code() as u8))
+    if let Some(verdict) = report.verdict(args.max_failed) {
+        eprintln!("{verdict}");
+    }
+    Ok(ExitCode::from(report.exit_code(args.max_failed)))
 }
 
 /// The stage on discovered inputs: read all (in parallel), compute per session, write per
@@ -171,12 +184,13 @@ pub fn run_inputs(
         .map(|i| (i.path.clone(), read_input(&i.path, read)))
         .collect();
     let results = compute_inputs(recs, preset, base);
+    let groups = crate::angles::session_groups(results.iter().filter_map(|r| r.as_ref().ok()));
     let names = batch::output_names(inputs, crate::angles::inputs::output_stem);
     let results: Vec<std::sync::Mutex<Option<Result<crate::angles::AnglesTable>>>> = results
         .into_iter()
         .map(|r| std::sync::Mutex::new(Some(r)))
         .collect();
-    batch::run(cfg, inputs, |input| {
+    let mut report = batch::run(cfg, inputs, |input| {
         let i = inputs
             .iter()
             .position(|x| x.path == input.path)
@@ -206,6 +220,9 @@ pub fn run_inputs(
         Ok(Outcome::Done {
             outputs: vec![out],
             frames: res.frame.len(),
+            warnings: res.meta.warnings.clone(),
         })
-    })
+    });
+    report.groups = groups;
+    report
 }

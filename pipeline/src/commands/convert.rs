@@ -1,5 +1,6 @@
 //! `freexo convert <files or dirs>... -o OUT [--jobs N] [--partition] [--overwrite]
-//! [--markers PRESET|FILE] [--motive-up y|z] [--zstd-level N] [--fsync]`: mocap files (any
+//! [--markers PRESET|FILE] [--motive-up y|z] [--zstd-level N] [--fsync] [--max-failed N|P%]`:
+//! mocap files (any
 //! supported format, detected by content) to the
 //! long Parquet layout of [`crate::schema`].
 //!
@@ -73,6 +74,16 @@ pub struct Args {
     #[arg(long, value_name = "LEVEL", default_value_t = 3,
           value_parser = clap::value_parser!(i32).range(1..=22))]
     pub zstd_level: i32,
+    /// How many files may fail before the exit code says so (3): a count (`4`) or a
+    /// percentage of the inputs (`5%`). Default 0: any failed file exits 3. The failed files
+    /// are in the summary and the report either way (docs/convert.md#exit-status).
+    #[arg(
+        long,
+        value_name = "N|P%",
+        default_value = "0",
+        allow_hyphen_values = true
+    )]
+    pub max_failed: batch::MaxFailed,
 }
 
 /// A validated convert configuration.
@@ -334,6 +345,7 @@ fn convert_one(cfg: &Config, input: &Input, plan: &Plan, claims: &Claims) -> Res
     Ok(Outcome::Done {
         outputs,
         frames: rec.n_frames,
+        warnings: rec.warnings.clone(),
     })
 }
 
@@ -382,5 +394,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let report = convert(&cfg, &args.inputs)?;
     eprint!("{}", report.summary_table());
     eprintln!("report: {}", cfg.batch.report_path().display());
-    Ok(ExitCode::from(report.exit_code() as u8))
+    if let Some(verdict) = report.verdict(args.max_failed) {
+        eprintln!("{verdict}");
+    }
+    Ok(ExitCode::from(report.exit_code(args.max_failed)))
 }

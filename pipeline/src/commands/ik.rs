@@ -67,5 +67,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let table = ik_table(&summary);
     write_bytes(&args.output.join("ik.md"), table.to_markdown().as_bytes())?;
     println!("{}", table.to_text());
+    for w in &summary.warnings {
+        eprintln!("warning: {w}");
+    }
     Ok(ExitCode::SUCCESS)
 }

@@ -65,7 +65,7 @@ impl Args {
 
 /// Writes one trial's ground truth (schema [`crate::schema::synth_truth`]) atomically.
 pub fn write_truth(t: &SynthTrial, path: &Path, cfg: &SynthConfig) -> Result<()> {
-    use arrow::array::{ArrayRef, Float64Array, UInt32Array};
+    use arrow_array::{ArrayRef, Float64Array, UInt32Array};
     use std::sync::Arc;
     let tr = &t.truth;
     let mut cols: Vec<ArrayRef> = vec![
@@ -89,7 +89,7 @@ pub fn write_truth(t: &SynthTrial, path: &Path, cfg: &SynthConfig) -> Result<()>
             tr.w_m.iter().map(|w| w[k]).collect::<Vec<_>>(),
         )));
     }
-    let batch = arrow::record_batch::RecordBatch::try_new(crate::schema::synth_truth(), cols)
+    let batch = arrow_array::RecordBatch::try_new(crate::schema::synth_truth(), cols)
         .map_err(|e| pq_err(path, e))?;
     let meta = serde_json::json!({
         "session": t.session,

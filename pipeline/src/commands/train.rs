@@ -169,5 +169,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         r.poly_motions.join(", ")
     );
     println!("model: {}", args.output.display());
+    for w in &out.model.doc.warnings {
+        eprintln!("warning: {w}");
+    }
     Ok(ExitCode::SUCCESS)
 }

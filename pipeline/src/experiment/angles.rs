@@ -107,7 +107,7 @@ impl AnglesTrial {
     /// or the concatenation of a table's batches). The trial is named as `freexo angles`
     /// names its file: `<stem>.angles.parquet` beside the source recorded in the
     /// [`schema::ANGLES_METADATA_KEY`] metadata (`table.angles.parquet` without it).
-    pub fn from_batch(batch: arrow::array::RecordBatch) -> Result<AnglesTrial> {
+    pub fn from_batch(batch: arrow_array::RecordBatch) -> Result<AnglesTrial> {
         let source = batch
             .schema_ref()
             .metadata()

@@ -107,7 +107,8 @@ pub struct DemoOutput {
     pub mcap: Option<PathBuf>,
     /// Wall time of each stage, s.
     pub stage_s: Vec<(String, f64)>,
-    /// Stages or trials skipped, with the reason.
+    /// Stages or trials skipped, with the reason, then the stages' warnings (`warning: …`,
+    /// as `model.json` and `ik.json` record them).
     pub notes: Vec<String>,
 }
 
@@ -286,6 +287,13 @@ pub fn run_demo(cfg: &DemoConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> R
         tables.push(ik_table(s));
     }
     tables.push(paper_table());
+    // The stages' warnings (also in model.json and ik.json): never silent.
+    let stage_warnings = model
+        .doc
+        .warnings
+        .iter()
+        .chain(ik_summary.iter().flat_map(|s| &s.warnings));
+    notes.extend(stage_warnings.map(|w| format!("warning: {w}")));
     Ok(DemoOutput {
         model: model_path,
         evaluate: summary,

@@ -8,8 +8,8 @@
 use super::io::{Table, nullable_f64};
 use crate::schema::{self, ik as ikc, predictions as pc};
 use crate::{Error, Result};
-use arrow::array::UInt32Array;
-use arrow::array::{ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray};
+use arrow_array::UInt32Array;
+use arrow_array::{ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::Arc;
@@ -169,6 +169,10 @@ pub struct IkFrames {
     pub iterations: Vec<u32>,
     /// Tolerances met per frame.
     pub converged: Vec<bool>,
+    /// The run's fallbacks and degraded methods ([`crate::warnings::Warning`] messages, each
+    /// beginning `IK <solver>:` or, for the trial's targets, `IK:`); the file's
+    /// [`schema::keys::WARNINGS`] holds every run's.
+    pub warnings: Vec<String>,
 }
 
 impl IkFrames {
@@ -234,7 +238,20 @@ impl IkFrames {
                 .flat_map(|r| r.converged.clone())
                 .collect::<Vec<_>>(),
         )));
-        RecordBatch::try_new(schema::ik_schema(), cols).expect("schema matches")
+        let mut warnings: Vec<String> = Vec::new();
+        for w in runs.iter().flat_map(|r| &r.warnings) {
+            if !warnings.contains(w) {
+                warnings.push(w.clone());
+            }
+        }
+        let mut meta = schema::ik_schema().metadata().clone();
+        meta.insert(
+            schema::keys::WARNINGS,
+            serde_json::to_string(&warnings).unwrap_or_else(|_| "[]".into()),
+        );
+        let schema =
+            Arc::new(arrow_schema::Schema::clone(&schema::ik_schema()).with_metadata(meta));
+        RecordBatch::try_new(schema, cols).expect("schema matches")
     }
 
     /// Reads an ik Parquet file: one [`IkFrames`] per solver, in order of first appearance.
@@ -261,15 +278,25 @@ impl IkFrames {
         let ep = t.f64(ikc::E_POS)?;
         let it = t.i64(ikc::ITERATIONS)?;
         let cv = t.bools(ikc::CONVERGED)?;
+        let warnings: Vec<String> = t
+            .metadata(schema::keys::WARNINGS)
+            .and_then(|w| serde_json::from_str(w).ok())
+            .unwrap_or_default();
         let mut out: Vec<IkFrames> = Vec::new();
         for i in 0..t.n_rows() {
             let pos = match out.iter().position(|r| r.solver == solver[i]) {
                 Some(p) => p,
                 None => {
+                    let mine = format!("IK {}:", solver[i]);
                     out.push(IkFrames {
                         trial: trial[i].clone(),
                         motion: motion[i].clone(),
                         solver: solver[i].clone(),
+                        warnings: warnings
+                            .iter()
+                            .filter(|w| w.starts_with(&mine) || w.starts_with("IK:"))
+                            .cloned()
+                            .collect(),
                         ..Default::default()
                     });
                     out.len() - 1
@@ -397,6 +424,9 @@ pub struct IkSummary {
     pub rows: Vec<IkSummaryRow>,
     /// Per-frame IK files written, relative to the summary's directory.
     pub ik_files: Vec<String>,
+    /// Every run's warnings, each prefixed with its trial (`<trial>: IK ctppg: …`).
+    #[serde(default)]
+    pub warnings: Vec<String>,
 }
 
 /// Percentile `q` ∈ [0, 1] of finite values by linear interpolation (NaN when none).

@@ -28,6 +28,7 @@ use super::angles::AnglesTrial;
 use super::evaluation::filtfilt_runs;
 use super::frames::IkFrames;
 use super::model_file::GirdleModel;
+use crate::warnings::{self, Warning};
 use crate::{Error, Result};
 use freexo_core::controller::{Controller, ControllerConfig, TickInput};
 use freexo_core::ik::{IkSolution, JikParams, JikSolver};
@@ -219,13 +220,14 @@ pub fn controller_config(model: &GirdleModel, kin: &KinematicModel) -> Controlle
     c
 }
 
-/// The CTPPG path: per-tick controller outputs over [`tick_times`] of the trial (`None` where
-/// the tick had no valid target or the tick failed; the state is then held, as in the FMU).
+/// The CTPPG path: per-tick controller outputs over [`tick_times`] of the trial: `None` where
+/// the tick had no valid target, `Some(Err)` where the tick failed (the state is then held in
+/// both cases, as in the FMU).
 pub fn run_ticks(
     controller: &mut Controller,
     time_s: &[f64],
     rows: &[Option<[f64; 7]>],
-) -> Vec<Option<freexo_core::controller::TickOutput>> {
+) -> Vec<Option<freexo_core::Result<freexo_core::controller::TickOutput>>> {
     tick_times(time_s)
         .into_iter()
         .map(|t| {
@@ -238,15 +240,92 @@ pub fn run_ticks(
                 Translation3::new(r[0], r[1], r[2]),
                 UnitQuaternion::from_quaternion(Quaternion::new(r[3], r[4], r[5], r[6])),
             );
-            controller
-                .tick(&TickInput {
-                    target,
-                    warm_start_rad: None,
-                    humerus_rad: None,
-                })
-                .ok()
+            Some(controller.tick(&TickInput {
+                target,
+                warm_start_rad: None,
+                humerus_rad: None,
+            }))
         })
         .collect()
+}
+
+/// What the solves of one run did that the user must know ([`Warning`]s): joints held on a
+/// limit, solves that did not converge.
+#[derive(Debug, Default)]
+struct SolveCounts {
+    total: usize,
+    saturated: usize,
+    per_joint: [usize; 7],
+    not_converged: usize,
+}
+
+impl SolveCounts {
+    fn add(&mut self, s: &IkSolution) {
+        self.total += 1;
+        if s.saturated_mask != 0 {
+            self.saturated += 1;
+            for (j, n) in self.per_joint.iter_mut().enumerate() {
+                *n += usize::from(s.saturated_mask & (1 << j) != 0);
+            }
+        }
+        self.not_converged += usize::from(!s.termination.is_success());
+    }
+
+    fn warnings(&self, solver: &str, out: &mut Vec<String>) {
+        if self.saturated > 0 {
+            warnings::push(
+                out,
+                Warning::IkJointLimits {
+                    solver: solver.into(),
+                    solves: self.saturated,
+                    total: self.total,
+                    per_joint: self.per_joint,
+                },
+            );
+        }
+        if self.not_converged > 0 {
+            warnings::push(
+                out,
+                Warning::IkNotConverged {
+                    solver: solver.into(),
+                    solves: self.not_converged,
+                    total: self.total,
+                },
+            );
+        }
+    }
+}
+
+/// The trial-level warnings of an IK run: frames without a target, targets from the
+/// measured wrist.
+fn target_warnings(tg: &[Option<[f64; 7]>], tb: &[[f64; 7]]) -> Vec<String> {
+    let mut out = Vec::new();
+    let total = tg.len();
+    let none = tg.iter().filter(|t| t.is_none()).count();
+    if none > 0 {
+        warnings::push(
+            &mut out,
+            Warning::IkNoTarget {
+                frames: none,
+                total,
+            },
+        );
+    }
+    let wrist = tg
+        .iter()
+        .zip(tb)
+        .filter(|(t, q)| t.is_some() && !q[2..].iter().all(|v| v.is_finite()))
+        .count();
+    if wrist > 0 {
+        warnings::push(
+            &mut out,
+            Warning::IkTargetFromWrist {
+                frames: wrist,
+                total,
+            },
+        );
+    }
+    out
 }
 
 fn push(r: &mut IkFrames, target: [f64; 2], sol: Option<&IkSolution>) {
@@ -305,6 +384,7 @@ pub fn run_trial(
             reason: "ik interpolates the targets in time".into(),
         });
     }
+    let trial_warnings = target_warnings(&tg, &tb);
     let blank = |name: &str| IkFrames {
         trial: trial.trial.clone(),
         motion: trial.motion.clone(),
@@ -312,6 +392,7 @@ pub fn run_trial(
         frame: trial.frame.clone(),
         time_s: trial.time_s.clone(),
         theta_b: tb.clone(),
+        warnings: trial_warnings.clone(),
         ..Default::default()
     };
     let mut out = Vec::new();
@@ -320,10 +401,50 @@ pub fn run_trial(
             .map_err(core)?;
         let ticks = run_ticks(&mut c, &trial.time_s, &tg);
         let mut r = blank("ctppg");
+        let (mut counts, mut outside, mut failed) = (SolveCounts::default(), 0usize, 0usize);
+        let mut first_failure = None;
+        for t in ticks.iter().flatten() {
+            match t {
+                Ok(o) => {
+                    counts.add(&o.solution);
+                    outside += usize::from(!c.rhythm().contains(o.humerus_rad));
+                }
+                Err(e) => {
+                    failed += 1;
+                    first_failure.get_or_insert_with(|| e.to_string());
+                }
+            }
+        }
+        if outside > 0 {
+            let ext = c.rhythm();
+            warnings::push(
+                &mut r.warnings,
+                Warning::IkRhythmExtension {
+                    ticks: outside,
+                    total: counts.total,
+                    lo_rad: ext.lo_rad,
+                    hi_rad: ext.hi_rad,
+                },
+            );
+        }
+        counts.warnings("ctppg", &mut r.warnings);
+        if let Some(first) = first_failure {
+            warnings::push(
+                &mut r.warnings,
+                Warning::IkTicksFailed {
+                    ticks: failed,
+                    first,
+                },
+            );
+        }
         let t0 = trial.time_s[0];
         for t in &trial.time_s {
             let k = ((t - t0) / TICK_S).round() as usize;
-            match ticks.get(k).and_then(Option::as_ref) {
+            match ticks
+                .get(k)
+                .and_then(Option::as_ref)
+                .and_then(|t| t.as_ref().ok())
+            {
                 Some(o) => push(&mut r, o.girdle_target_rad, Some(&o.solution)),
                 None => push(&mut r, [f64::NAN; 2], None),
             }
@@ -347,6 +468,33 @@ pub fn run_trial(
         let home = kin.clamp_to_limits(&Joints::zeros());
         let mut data = Data::new(kin);
         let mut r = blank("jik");
+        if let Some((lo_rad, hi_rad)) = freexo_core::mlssvr::surrogate::support_box(&model.mlssvr) {
+            // The controller's box (only its box is used here: J-IK has no extension).
+            let training_box = freexo_core::controller::RhythmExtension {
+                lo_rad,
+                hi_rad,
+                pole_rad: [f64::NAN; 2],
+            };
+            let inside = |x: &&[f64; 2]| training_box.contains(**x);
+            let finite: Vec<&[f64; 2]> = trial
+                .humerus
+                .iter()
+                .filter(|x| x.iter().all(|v| v.is_finite()))
+                .collect();
+            let outside = finite.iter().filter(|x| !inside(x)).count();
+            if outside > 0 {
+                warnings::push(
+                    &mut r.warnings,
+                    Warning::IkExtrapolation {
+                        frames: outside,
+                        total: finite.len(),
+                        lo_rad,
+                        hi_rad,
+                    },
+                );
+            }
+        }
+        let mut counts = SolveCounts::default();
         let mut q: Option<Joints> = None;
         for i in 0..trial.len() {
             let target = [g[0][i], g[1][i]];
@@ -365,12 +513,14 @@ pub fn run_trial(
                         .solve(kin, &mut data, &t, target, &start)
                         .map_err(core)?;
                     q = Some(s.q);
+                    counts.add(&s);
                     Some(s)
                 }
                 _ => None,
             };
             push(&mut r, target, sol.as_ref());
         }
+        counts.warnings("jik", &mut r.warnings);
         out.push(r);
     }
     Ok(out)
@@ -434,6 +584,18 @@ pub fn summarise(
             })
             .collect(),
         ik_files,
+        warnings: {
+            let mut all: Vec<String> = Vec::new();
+            for r in runs {
+                for w in &r.warnings {
+                    let w = format!("{}: {w}", r.trial);
+                    if !all.contains(&w) {
+                        all.push(w);
+                    }
+                }
+            }
+            all
+        },
     }
 }
 

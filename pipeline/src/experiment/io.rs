@@ -6,10 +6,9 @@
 use crate::parquet_io::{self, pq_err};
 use crate::schema;
 use crate::{Error, Result};
-use arrow::array::{
-    Array, ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray,
-};
-use arrow::datatypes::{DataType, SchemaRef};
+use arrow_array::cast::AsArray;
+use arrow_array::{Array, ArrayRef, BooleanArray, Float64Array, RecordBatch};
+use arrow_schema::{DataType, SchemaRef};
 use std::path::{Path, PathBuf};
 
 /// One Parquet file read whole: its schema (with metadata) and all rows in one batch.
@@ -34,7 +33,7 @@ impl Table {
             batches.push(b.map_err(|e| pq_err(path, e))?);
         }
         let batch =
-            arrow::compute::concat_batches(&schema, &batches).map_err(|e| pq_err(path, e))?;
+            arrow_select::concat::concat_batches(&schema, &batches).map_err(|e| pq_err(path, e))?;
         Ok(Table {
             path: path.to_path_buf(),
             schema,
@@ -88,68 +87,57 @@ impl Table {
         }
     }
 
-    /// Column `name` cast to `to` with arrow's cast kernel, when its type is one of `accepted`
-    /// (`want` names them in the error).
-    fn cast_column(
-        &self,
-        name: &str,
-        accepted: &[DataType],
-        to: &DataType,
-        want: &str,
-    ) -> Result<ArrayRef> {
-        let a = self.column(name)?;
-        let dt = a.data_type();
-        let ok = accepted.contains(dt)
-            || (to == &DataType::Utf8
-                && matches!(dt, DataType::Dictionary(_, v) if accepted.contains(v)));
-        if !ok {
-            return Err(self.wrong_type(name, dt, want));
-        }
-        arrow::compute::cast(a, to).map_err(|e| pq_err(&self.path, e))
-    }
-
     /// A numeric column as `f64`, nulls as NaN (Float64/Float32/integers accepted).
     pub fn f64(&self, name: &str) -> Result<Vec<f64>> {
-        use DataType::*;
-        let c = self.cast_column(
-            name,
-            &[Float64, Float32, Int64, Int32, UInt32, UInt64],
-            &Float64,
-            "a numeric column",
-        )?;
-        let c = c.as_any().downcast_ref::<Float64Array>().expect("cast");
-        Ok(c.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
+        use arrow_array::types::*;
+        let a = self.column(name)?;
+        // The same values as arrow's cast kernel gives (an integer beyond 2^53 rounds).
+        Ok(match a.data_type() {
+            DataType::Float64 => primitive::<Float64Type, _>(a, |v| v),
+            DataType::Float32 => primitive::<Float32Type, _>(a, f64::from),
+            DataType::Int64 => primitive::<Int64Type, _>(a, |v| v as f64),
+            DataType::Int32 => primitive::<Int32Type, _>(a, f64::from),
+            DataType::UInt32 => primitive::<UInt32Type, _>(a, f64::from),
+            DataType::UInt64 => primitive::<UInt64Type, _>(a, |v| v as f64),
+            dt => return Err(self.wrong_type(name, dt, "a numeric column")),
+        }
+        .into_iter()
+        .map(|v| v.unwrap_or(f64::NAN))
+        .collect())
     }
 
     /// An integer column as `i64` (nulls, and values beyond i64, are an error).
     pub fn i64(&self, name: &str) -> Result<Vec<i64>> {
-        use DataType::*;
-        let before = self.column(name)?.null_count();
-        let c = self.cast_column(
-            name,
-            &[Int64, Int32, UInt32, UInt64],
-            &Int64,
-            "an integer column",
-        )?;
-        if c.null_count() > 0 {
+        use arrow_array::types::*;
+        let a = self.column(name)?;
+        let values = match a.data_type() {
+            DataType::Int64 => primitive::<Int64Type, _>(a, Some),
+            DataType::Int32 => primitive::<Int32Type, _>(a, |v| Some(i64::from(v))),
+            DataType::UInt32 => primitive::<UInt32Type, _>(a, |v| Some(i64::from(v))),
+            DataType::UInt64 => primitive::<UInt64Type, _>(a, |v| i64::try_from(v).ok()),
+            dt => return Err(self.wrong_type(name, dt, "an integer column")),
+        };
+        let nulls = a.null_count();
+        let missing = values
+            .iter()
+            .filter(|v| !matches!(v, Some(Some(_))))
+            .count();
+        if missing > 0 {
             return Err(Error::Malformed {
                 path: self.path.clone(),
                 field: name.into(),
-                value: format!("{} nulls, {} out of range", before, c.null_count() - before),
+                value: format!("{} nulls, {} out of range", nulls, missing - nulls),
                 reason: "an integer column without nulls is required".into(),
             });
         }
-        let c = c.as_any().downcast_ref::<Int64Array>().expect("cast");
-        Ok(c.values().to_vec())
+        Ok(values.into_iter().flatten().flatten().collect())
     }
 
     /// A string column (nulls as empty strings; Utf8, LargeUtf8, Utf8View or dictionaries of
     /// them).
     pub fn strings(&self, name: &str) -> Result<Vec<String>> {
-        use DataType::*;
-        let c = self.cast_column(name, &[Utf8, LargeUtf8, Utf8View], &Utf8, "a string column")?;
-        let c = c.as_any().downcast_ref::<StringArray>().expect("cast");
-        Ok(c.iter().map(|v| v.unwrap_or("").to_string()).collect())
+        let a = self.column(name)?;
+        string_values(a).ok_or_else(|| self.wrong_type(name, a.data_type(), "a string column"))
     }
 
     /// A boolean column (nulls as `false`).
@@ -160,6 +148,38 @@ impl Table {
         };
         Ok((0..b.len()).map(|i| !b.is_null(i) && b.value(i)).collect())
     }
+}
+
+/// Every row of a primitive column through `f` (`None` for a null row). The column's type must
+/// be `T`'s (the caller matched on it).
+fn primitive<T: arrow_array::ArrowPrimitiveType, U>(
+    a: &ArrayRef,
+    f: impl Fn(T::Native) -> U,
+) -> Vec<Option<U>> {
+    a.as_primitive::<T>().iter().map(|v| v.map(&f)).collect()
+}
+
+/// Every row of a string column as an owned string (a null row as ""): Utf8, LargeUtf8,
+/// Utf8View, or a dictionary of any key type over one of them; `None` for another type.
+fn string_values(a: &ArrayRef) -> Option<Vec<String>> {
+    let own = |v: Option<&str>| v.unwrap_or("").to_string();
+    Some(match a.data_type() {
+        DataType::Utf8 => a.as_string::<i32>().iter().map(own).collect(),
+        DataType::LargeUtf8 => a.as_string::<i64>().iter().map(own).collect(),
+        DataType::Utf8View => a.as_string_view().iter().map(own).collect(),
+        DataType::Dictionary(_, _) => {
+            let d = a.as_any_dictionary();
+            let values = string_values(d.values())?;
+            let keys = d.normalized_keys();
+            (0..a.len())
+                .map(|i| match a.is_null(i) {
+                    true => String::new(),
+                    false => values[keys[i]].clone(),
+                })
+                .collect()
+        }
+        _ => return None,
+    })
 }
 
 /// A nullable `f64` Arrow column from values where NaN means missing.

@@ -64,6 +64,11 @@ pub struct ModelDocument {
     pub filter_order: usize,
     /// How it was trained.
     pub training: TrainingRecord,
+    /// The fallbacks and degraded methods of the training ([`crate::warnings::Warning`]
+    /// messages: subsampling, a reduced grid, an optimum on the grid's edge, the fold
+    /// scheme); empty for files written before they were recorded.
+    #[serde(default)]
+    pub warnings: Vec<String>,
 }
 
 /// A loaded model: the predictors ready to use and the document they came from.
@@ -133,6 +138,7 @@ impl GirdleModel {
                 filter_hz,
                 filter_order,
                 training,
+                warnings: Vec::new(),
             },
             mlssvr,
             polynomial,

@@ -4,6 +4,7 @@
 
 use super::angles::AnglesTrial;
 use super::model_file::{GirdleModel, TrainingRecord};
+use crate::warnings::{self, Warning};
 use crate::{Error, Result};
 use freexo_core::mlssvr::{FoldScheme, Grid, GridSearch, GridSearchResult, MlsSvrParams};
 use freexo_core::{GirdlePredictor, PolyBaseline};
@@ -171,6 +172,18 @@ pub fn train(
         .max_samples
         .map_or(1, |cap| all.x.len().div_ceil(cap.max(1)));
     let s = all.strided(stride);
+    let mut warned = Vec::new();
+    if let Some(cap) = cfg.max_samples.filter(|_| stride > 1) {
+        warnings::push(
+            &mut warned,
+            Warning::TrainingSubsampled {
+                used: s.x.len(),
+                available: all.x.len(),
+                stride,
+                cap,
+            },
+        );
+    }
     let core = |source| Error::Core {
         path: where_.clone().into(),
         source,
@@ -186,8 +199,31 @@ pub fn train(
                 CvKind::Grouped if s.n_groups() >= 2 => FoldScheme::LeaveOneGroupOut,
                 CvKind::Grouped => FoldScheme::TimeBlocks { folds: cfg.folds },
             };
+            match &scheme {
+                FoldScheme::Shuffled { folds, .. } => {
+                    warnings::push(&mut warned, Warning::CvShuffled { folds: *folds });
+                }
+                FoldScheme::TimeBlocks { folds } => {
+                    warnings::push(&mut warned, Warning::CvTimeBlocks { folds: *folds });
+                }
+                FoldScheme::LeaveOneGroupOut => {}
+            }
+            let toolbox_points = Grid::toolbox().len();
+            if cfg.grid.len() < toolbox_points {
+                warnings::push(
+                    &mut warned,
+                    Warning::ReducedGrid {
+                        points: cfg.grid.len(),
+                        toolbox_points,
+                    },
+                );
+            }
             let gs = GridSearch::new().grid(cfg.grid.clone()).scheme(scheme);
             let (m, r) = gs.fit(&s.x, &s.y, Some(&s.group), progress).map_err(core)?;
+            let edges = grid_edges(&cfg.grid, &r.best);
+            if !edges.is_empty() {
+                warnings::push(&mut warned, Warning::GridEdge { edges });
+            }
             (m, "grid", Some(r))
         }
     };
@@ -222,12 +258,46 @@ pub fn train(
         training_r2_poly: r2_of(&poly, &ps)?,
         date: now_utc(),
     };
-    let model = GirdleModel::new(mls, poly, cfg.filter_hz, FILTER_ORDER, record)?;
+    let mut model = GirdleModel::new(mls, poly, cfg.filter_hz, FILTER_ORDER, record)?;
+    model.doc.warnings = warned;
     Ok(TrainOutcome {
         model,
         params,
         search: cv,
     })
+}
+
+/// The hyper-parameters of `best` that lie on an edge of `grid` (an axis with at least two
+/// values): `γ = 2^15 (largest)`, `p = 2^-15 (smallest)`, … (powers of two as such).
+pub fn grid_edges(grid: &Grid, best: &MlsSvrParams) -> Vec<String> {
+    let show = |v: f64| {
+        let e = v.log2().round();
+        if (2f64.powf(e) - v).abs() <= 1e-12 * v {
+            format!("2^{e}")
+        } else {
+            format!("{v}")
+        }
+    };
+    [
+        ("γ", &grid.gamma, best.gamma),
+        ("λ", &grid.lambda, best.lambda),
+        ("p", &grid.p, best.p),
+    ]
+    .into_iter()
+    .filter(|(_, axis, _)| axis.len() >= 2)
+    .filter_map(|(name, axis, v)| {
+        let lo = axis.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = axis.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let side = if v == hi {
+            "largest"
+        } else if v == lo {
+            "smallest"
+        } else {
+            return None;
+        };
+        Some(format!("{name} = {} ({side})", show(v)))
+    })
+    .collect()
 }
 
 /// Current UTC time as `YYYY-MM-DDTHH:MM:SSZ` (civil-from-days, no time-zone database).

@@ -157,26 +157,19 @@ pub fn split_subject_prefixes(raw: &[String], declared: &[String]) -> SubjectLab
     }
 }
 
-/// Builds the error for a bad field of a text file.
+/// Builds the error for a bad field of a text file; `value` (text from the file) is shown
+/// escaped and cut to 80 characters ([`crate::error::shown_text`]).
 pub(crate) fn malformed(
     path: &Path,
     field: impl Into<String>,
     value: impl Into<String>,
     reason: impl Into<String>,
 ) -> Error {
-    let mut value: String = value.into();
-    if value.len() > 80 {
-        let cut = (0..=80)
-            .rev()
-            .find(|&i| value.is_char_boundary(i))
-            .unwrap_or(0);
-        value.truncate(cut);
-        value.push('…');
-    }
+    // Text from the file: escaped and cut (`crate::error::shown_text`), never raw.
     Error::Malformed {
         path: path.to_path_buf(),
         field: field.into(),
-        value,
+        value: crate::error::shown_text(&value.into(), 80),
         reason: reason.into(),
     }
 }

@@ -93,6 +93,17 @@ pub fn parse(text: &str, path: &Path) -> Result<Recording> {
     }
     let rate_cell = rate_cell
         .ok_or_else(|| malformed(path, "FREQUENCY", "", "the QTM header has no FREQUENCY"))?;
+    // Every export writes at least a byte per trajectory: a larger count is refused before
+    // anything is allocated for it (fuzzing: NO_OF_MARKERS 4294967296 aborted on a 103 GB
+    // allocation).
+    if let Some(n) = header_markers.filter(|&n| n > text.len()) {
+        return Err(malformed(
+            path,
+            "NO_OF_MARKERS",
+            n.to_string(),
+            format!("more trajectories than the file has bytes ({})", text.len()),
+        ));
+    }
     let names = marker_names(path, names, header_markers, six_dof, &mut warnings)?;
     let n_markers = names.len();
     // Optional column-name row: `Frame Time RSHO X RSHO Y RSHO Z …` ("include header"), or
@@ -137,7 +148,9 @@ pub fn parse(text: &str, path: &Path) -> Result<Recording> {
     // QTM lengths are millimetres. Unnamed trajectories are named by position.
     let labels = label_unnamed(names, &mut warnings);
     let markers = MarkerColumns::uniform(x_cols, labels, 1e3);
-    let mut positions = Vec::with_capacity(header_frames.unwrap_or(0) * n_markers);
+    // A capacity hint only: bounded by the file's size, whatever NO_OF_FRAMES says.
+    let hint = header_frames.unwrap_or(0).saturating_mul(n_markers);
+    let mut positions = Vec::with_capacity(hint.min(text.len()));
     let mut frames = FrameCursor::default();
     let mut times_s: Vec<(u32, f64)> = Vec::new();
     let mut row: Vec<&str> = Vec::new();

@@ -98,7 +98,9 @@ pub fn parse(text: &str, path: &Path) -> Result<Recording> {
     let markers = MarkerColumns::uniform(cols, raw_labels, per_metre);
     let n_markers = markers.len();
 
-    let mut positions: Vec<[f64; 3]> = Vec::with_capacity(header_frames.unwrap_or(0) * n_markers);
+    // A capacity hint only: bounded by the file's size, whatever NumFrames says.
+    let hint = header_frames.unwrap_or(0).saturating_mul(n_markers);
+    let mut positions: Vec<[f64; 3]> = Vec::with_capacity(hint.min(text.len()));
     let mut frames = FrameCursor::default();
     let mut row: Vec<&str> = Vec::new();
     for (lineno, line) in lines {
