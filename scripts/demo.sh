@@ -16,7 +16,10 @@ if [ -z "${FREEXO_BIN:-}" ]; then
     echo "demo: cargo not found: install Rust first (https://rustup.rs)" >&2
     exit 1
   }
-  cargo build --release --locked -p freexo-pipeline --bin freexo
+  # `--workspace`: features resolved as for the whole workspace (the binary is the same), so
+  # that this build and `cargo test --workspace --release` share every compiled unit
+  # (docs/contributing.md#one-build-for-the-demo-and-the-tests). Only the binary is built.
+  cargo build --release --locked --workspace --bin freexo
   FREEXO_BIN=target/release/freexo
 fi
 out=${FREEXO_DEMO_OUT:-target/demo}
