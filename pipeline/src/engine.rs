@@ -313,6 +313,10 @@ pub fn angles_batches(
                 cols.extend(b.columns().iter().cloned());
                 cols.push(constant(Some(&subject), n));
                 cols.push(constant(Some(&trial), n));
+                // A list of strings always serialises; "[]" as in the file's metadata.
+                let warnings =
+                    serde_json::to_string(&t.meta.warnings).unwrap_or_else(|_| "[]".into());
+                cols.push(constant(Some(&warnings), n));
                 RecordBatch::try_new(schema.clone(), cols).map_err(|e| err(path, e))?
             }
             (res, part) => {
@@ -324,12 +328,13 @@ pub fn angles_batches(
                     constant(Some(&path_s), 1),
                     Arc::new(StringArray::from(vec![message])),
                 ];
-                for f in &schema.fields()[2..schema.fields().len() - 2] {
+                for f in &schema.fields()[2..schema.fields().len() - 3] {
                     cols.push(arrow_array::new_null_array(f.data_type(), 1));
                 }
                 let (s, t) = part.unzip();
                 cols.push(constant(s.as_deref(), 1));
                 cols.push(constant(t.as_deref(), 1));
+                cols.push(constant(None, 1));
                 RecordBatch::try_new(schema.clone(), cols).map_err(|e| err(path, e))?
             }
         };

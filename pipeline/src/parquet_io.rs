@@ -1141,6 +1141,7 @@ mod tests {
             mls_pr: vec![-0.09; n],
             poly_ed: vec![0.12; n],
             poly_pr: vec![-0.08; n],
+            warnings: vec![],
         };
         let p = dir.path().join("t.predictions.parquet");
         write_parquet(&p, &pred.to_batch()).unwrap();

@@ -494,7 +494,10 @@ pub fn engine_files() -> SchemaRef {
 /// The angles rows of the Spark and Ray map steps ([`crate::engine::angles_batches`]):
 /// `path` (the source), `error` (null, or the message `freexo angles` reports for the file,
 /// whose other columns are then null), the [`angles`] columns (nullable here), then
-/// `subject` and `trial` (the partition values of the file's markers).
+/// `subject` and `trial` (the partition values of the file's markers), then `warnings` (per
+/// file, as [`engine_files`]' column: the JSON array the file's top-level
+/// [`keys::WARNINGS`] holds in `freexo angles`' output; null on error rows). The engines
+/// write the angles dataset without it and keep one row per file in `angles_recordings`.
 pub fn engine_angles() -> SchemaRef {
     static S: OnceLock<SchemaRef> = OnceLock::new();
     S.get_or_init(|| {
@@ -511,6 +514,7 @@ pub fn engine_angles() -> SchemaRef {
         for c in PARTITION_COLUMNS {
             fields.push(Field::new(c, per_file(), true));
         }
+        fields.push(Field::new("warnings", per_file(), true));
         Arc::new(Schema::new(fields))
     })
     .clone()

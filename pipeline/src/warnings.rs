@@ -10,6 +10,7 @@
 //! | `convert` (reader notes, [`crate::Recording::warnings`]) | `freexo.warnings` of each table | the file's status line and the run summary, `convert-report.json` | `read*`: schema metadata `freexo.warnings`, one `freexo.FreexoWarning` each |
 //! | `angles` | `freexo.warnings` (and `warnings` inside `freexo.angles`) | status line, summary, `angles-report.json` | `angles`: the same metadata, one `FreexoWarning` each |
 //! | `train` | `warnings` of the model document | printed after the fit | `GirdleModel.warnings` |
+//! | `evaluate` | `freexo.warnings` of `<trial>.predictions.parquet`, `warnings` of `evaluate.json` | printed after the tables | — (no Python evaluate) |
 //! | `ik` | `freexo.warnings` of `<trial>.ik.parquet`, `warnings` of `ik.json` | printed after the table | `ik`: metadata and `FreexoWarning`s |
 //!
 //! The core (`freexo-core`) decides some of these and returns the decision as data, never
@@ -153,6 +154,20 @@ pub enum Warning {
         /// The box's upper corner [φpo, φaz], rad.
         hi_rad: [f64; 2],
     },
+    // --- evaluate ---
+    /// The trial's humerus angles left the MLS-SVR's training box (its support vectors'
+    /// bounding box) in some frames: both models' predictions there are extrapolations.
+    EvalExtrapolation {
+        /// Frames outside the box.
+        frames: usize,
+        /// Frames with humerus angles.
+        total: usize,
+        /// The box's lower corner [φpo, φaz], rad.
+        lo_rad: [f64; 2],
+        /// The box's upper corner [φpo, φaz], rad.
+        hi_rad: [f64; 2],
+    },
+    // --- ik (continued) ---
     /// A joint ended a solve on its position (or velocity) limit: the solution was clamped.
     IkJointLimits {
         /// `ctppg` or `jik`.
@@ -180,6 +195,16 @@ pub enum Warning {
         ticks: usize,
         /// The first failure's message.
         first: String,
+    },
+    /// J-IK: frames with a wrist target but no girdle target: the humerus angles are missing
+    /// there, or the model's prediction is not finite; no solution there.
+    IkNoGirdleTarget {
+        /// Frames with a wrist target and no girdle target.
+        frames: usize,
+        /// Frames with a wrist target.
+        total: usize,
+        /// Of `frames`, those whose humerus angles are missing.
+        humerus_missing: usize,
     },
     /// Frames without a wrist target (gaps in θb and in the measured wrist): no solution.
     IkNoTarget {
@@ -304,6 +329,16 @@ impl fmt::Display for Warning {
                 "IK jik: humerus outside the model's training box (φpo {:.3}–{:.3}, φaz {:.3}–{:.3} rad) in {frames} of {total} frames: girdle targets extrapolated by the MLS-SVR there",
                 lo_rad[0], hi_rad[0], lo_rad[1], hi_rad[1]
             ),
+            Self::EvalExtrapolation {
+                frames,
+                total,
+                lo_rad,
+                hi_rad,
+            } => write!(
+                f,
+                "evaluate: humerus outside the model's training box (φpo {:.3}–{:.3}, φaz {:.3}–{:.3} rad) in {frames} of {total} frames: both models' predictions extrapolated there",
+                lo_rad[0], hi_rad[0], lo_rad[1], hi_rad[1]
+            ),
             Self::IkJointLimits {
                 solver,
                 solves,
@@ -334,6 +369,15 @@ impl fmt::Display for Warning {
                 f,
                 "IK ctppg: {} failed and held the last solution (first: {first})",
                 plural(*ticks, "tick", "ticks")
+            ),
+            Self::IkNoGirdleTarget {
+                frames,
+                total,
+                humerus_missing,
+            } => write!(
+                f,
+                "IK jik: no girdle target on {frames} of {total} frames with a wrist target (humerus angles missing on {humerus_missing}, prediction not finite on {}): no solution there",
+                frames - humerus_missing
             ),
             Self::IkNoTarget { frames, total } => write!(
                 f,

@@ -335,4 +335,21 @@ fn real_data_demo_runs() {
         "{figs:?}"
     );
     assert!(res.notes.iter().any(|n| n.starts_with("figures: ")));
+    // Every stage's warnings are notes the demo prints (`note: warning: …`): the quick grid
+    // and the 300-sample cap of this run, for each training.
+    for n in &res.notes {
+        println!("{n}");
+    }
+    for (stage, tag) in [
+        ("within ", "training: reduced grid of "),
+        ("cross ", "training: subsampled to "),
+    ] {
+        assert!(
+            res.notes
+                .iter()
+                .any(|n| n.starts_with(&format!("warning: {stage}")) && n.contains(tag)),
+            "{stage}{tag}: {:?}",
+            res.notes
+        );
+    }
 }

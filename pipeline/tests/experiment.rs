@@ -137,6 +137,22 @@ fn train_small(model: &Path, inputs: &[PathBuf]) -> Output {
     train(model, &options, inputs)
 }
 
+/// `freexo train` at fixed hyper-parameters (γ 1024, λ 0.25, p 2; no grid search), at most
+/// 300 samples.
+fn train_fixed(model: &Path, inputs: &[impl AsRef<Path>]) -> Output {
+    let options = [
+        "--gamma",
+        "1024",
+        "--lambda",
+        "0.25",
+        "--p",
+        "2",
+        "--max-samples",
+        "300",
+    ];
+    train(model, &options, inputs)
+}
+
 /// Asserts that the command succeeded, showing its stderr when not.
 fn assert_ok(out: &Output) {
     assert!(
@@ -364,17 +380,7 @@ fn ik_ctppg_tracks_the_girdle_targets_and_jik_does_not() {
     let dir = tempfile::tempdir().unwrap();
     let (s1, _) = dataset(dir.path());
     let model = dir.path().join("model.json");
-    let options = [
-        "--gamma",
-        "1024",
-        "--lambda",
-        "0.25",
-        "--p",
-        "2",
-        "--max-samples",
-        "300",
-    ];
-    assert_ok(&train(&model, &options, &[&s1[0], &s1[1]]));
+    assert_ok(&train_fixed(&model, &[&s1[0], &s1[1]]));
     // A short trial keeps the debug-build test fast.
     let trial = dir.path().join("s2_touch_head.angles.parquet");
     write_angles(&trial, 3, 1, None, 240);
@@ -566,18 +572,8 @@ fn ik_warnings_reach_the_file_the_summary_and_the_cli() {
     let dir = tempfile::tempdir().unwrap();
     let (s1, _) = dataset(dir.path());
     let model = dir.path().join("model.json");
-    let options = [
-        "--gamma",
-        "1024",
-        "--lambda",
-        "0.25",
-        "--p",
-        "2",
-        "--max-samples",
-        "300",
-    ];
     // clean_table and reach_to_mouth only: φpo up to ≈ 1.1 rad; touch head reaches ≈ 1.3.
-    assert_ok(&train(&model, &options, &[&s1[0], &s1[1]]));
+    assert_ok(&train_fixed(&model, &[&s1[0], &s1[1]]));
     let trial_path = dir.path().join("s2_touch_head.angles.parquet");
     write_angles(&trial_path, 3, 1, None, 240);
     let gm = GirdleModel::read(&model).unwrap();
@@ -695,4 +691,137 @@ fn ik_warnings_reach_the_file_the_summary_and_the_cli() {
             .unwrap()
             .contains("IK jik: humerus outside")
     );
+}
+
+/// The IK's failure paths are warned: J-IK frames with a wrist target but no girdle target
+/// (humerus angles missing; a prediction that is not finite) and CTPPG-IK ticks that fail
+/// (a model whose prediction overflows: every tick errs and holds the last solution), in the
+/// run's warnings and on the command line.
+#[test]
+fn ik_failures_are_warned() {
+    use freexo_pipeline::experiment::angles::AnglesTrial;
+    use freexo_pipeline::experiment::ik_run::{SolverChoice, run_trial};
+    use freexo_pipeline::experiment::model_file::GirdleModel;
+    let dir = tempfile::tempdir().unwrap();
+    let (s1, _) = dataset(dir.path());
+    let model = dir.path().join("model.json");
+    assert_ok(&train_fixed(&model, &[&s1[0], &s1[1]]));
+    let trial_path = dir.path().join("s2_touch_head.angles.parquet");
+    write_angles(&trial_path, 3, 1, None, 120);
+    let kin = freexo_core::KinematicModel::free_default();
+    // Humerus angles gone on frames 40..45 (θb kept: the wrist target stays).
+    let mut trial = AnglesTrial::read(&trial_path).unwrap();
+    for h in &mut trial.humerus[40..45] {
+        *h = [f64::NAN; 2];
+    }
+    let gm = GirdleModel::read(&model).unwrap();
+    let runs = run_trial(&gm, &kin, &trial, SolverChoice::Jik).unwrap();
+    let want = "IK jik: no girdle target on 5 of 120 frames with a wrist target (humerus angles missing on 5, prediction not finite on 0): no solution there";
+    assert!(
+        runs[0].warnings.contains(&want.to_string()),
+        "{:?}",
+        runs[0].warnings
+    );
+    assert_eq!(runs[0].theta.iter().filter(|t| t[0].is_nan()).count(), 5);
+    // A model whose prediction overflows to ±inf for every input.
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    let m = &mut doc["mlssvr"];
+    m["b"] = serde_json::json!([1.7e308, 1.7e308]);
+    for row in m["alpha"].as_array_mut().unwrap() {
+        for v in row.as_array_mut().unwrap() {
+            *v = serde_json::json!(1e308);
+        }
+    }
+    let bad = dir.path().join("overflow.json");
+    std::fs::write(&bad, serde_json::to_string(&doc).unwrap()).unwrap();
+    let ik_dir = dir.path().join("ik");
+    let out = freexo(&["ik", "--model", s(&bad), "-o", s(&ik_dir), s(&trial_path)]);
+    assert_ok(&out);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("warning: s2_touch_head: IK ctppg: ")
+            && stderr.contains(" ticks failed and held the last solution (first: ")
+            && stderr.contains("the girdle prediction is not finite"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("warning: s2_touch_head: IK jik: no girdle target on 120 of 120 frames with a wrist target (humerus angles missing on 0, prediction not finite on 120)"),
+        "{stderr}"
+    );
+}
+
+/// `freexo evaluate` warns when a test trial's humerus leaves the model's training box (the
+/// MLS-SVR's support vectors' box): on stderr, in `evaluate.json` and in the trial's
+/// predictions file, with the frame count checked against the box here.
+#[test]
+fn evaluate_warns_about_extrapolation() {
+    use freexo_pipeline::experiment::angles::AnglesTrial;
+    use freexo_pipeline::experiment::frames::{EvaluateSummary, PredictionFrames};
+    use freexo_pipeline::experiment::model_file::GirdleModel;
+    let dir = tempfile::tempdir().unwrap();
+    let (s1, _) = dataset(dir.path());
+    let model = dir.path().join("model.json");
+    // clean_table and reach_to_mouth only: φpo up to ≈ 1.1 rad; touch head reaches ≈ 1.3.
+    assert_ok(&train_fixed(&model, &[&s1[0], &s1[1]]));
+    let trial_path = dir.path().join("s2_touch_head.angles.parquet");
+    write_angles(&trial_path, 3, 1, None, 240);
+    let gm = GirdleModel::read(&model).unwrap();
+    let (lo, hi) = freexo_core::mlssvr::surrogate::support_box(&gm.mlssvr).unwrap();
+    let trial = AnglesTrial::read(&trial_path).unwrap();
+    let outside = trial
+        .humerus
+        .iter()
+        .filter(|x| (0..2).any(|a| x[a] < lo[a] || x[a] > hi[a]))
+        .count();
+    assert!(outside > 0, "the test trial must leave the training box");
+    let out_dir = dir.path().join("eval");
+    let out = freexo(&[
+        "evaluate",
+        "--model",
+        s(&model),
+        "-o",
+        s(&out_dir),
+        s(&trial_path),
+    ]);
+    assert_ok(&out);
+    let tail = format!("in {outside} of 240 frames: both models' predictions extrapolated there");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let line = stderr
+        .lines()
+        .find(|l| {
+            l.starts_with(
+                "warning: s2_touch_head: evaluate: humerus outside the model's training box",
+            )
+        })
+        .unwrap_or_else(|| panic!("{stderr}"));
+    assert!(line.ends_with(&tail), "{line} ({tail})");
+    let summary: EvaluateSummary =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("evaluate.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        summary.warnings,
+        vec![line["warning: ".len()..].to_string()]
+    );
+    let pred = PredictionFrames::read(&out_dir.join("s2_touch_head.predictions.parquet")).unwrap();
+    assert_eq!(pred.warnings.len(), 1);
+    assert!(pred.warnings[0].ends_with(&tail), "{:?}", pred.warnings);
+    // A training trial: its frames outside the box (the 300 support vectors of 1200 samples
+    // need not reach its extremes) counted the same way, or no warning at all.
+    let train_trial = AnglesTrial::read(&s1[0]).unwrap();
+    let n_out = train_trial
+        .humerus
+        .iter()
+        .filter(|x| (0..2).any(|a| x[a] < lo[a] || x[a] > hi[a]))
+        .count();
+    let again = freexo(&["evaluate", "--model", s(&model), s(&s1[0])]);
+    assert_ok(&again);
+    let stderr = String::from_utf8_lossy(&again.stderr);
+    let want = format!("in {n_out} of {} frames: both", train_trial.humerus.len());
+    assert_eq!(
+        stderr.contains("evaluate: humerus outside"),
+        n_out > 0,
+        "{stderr}"
+    );
+    assert!(n_out == 0 || stderr.contains(&want), "{stderr} ({want})");
 }

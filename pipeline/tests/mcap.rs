@@ -92,6 +92,7 @@ fn write_inputs(dir: &Path) -> Vec<PathBuf> {
         mls_pr: v(-0.0011),
         poly_ed: v(0.0012),
         poly_pr: v(-0.0012),
+        warnings: vec![],
     };
     let pred = dir.join("s2_touch_head.predictions.parquet");
     write_parquet(&pred, &p.to_batch()).unwrap();

@@ -32,6 +32,7 @@ fn predictions(motion: &str, k: f64) -> PredictionFrames {
         mls_pr: pr.iter().map(|v| v * 0.9).collect(),
         poly_ed: ed.iter().map(|v| v * 0.8).collect(),
         poly_pr: pr.iter().map(|v| v * 0.7 - 0.01).collect(),
+        warnings: vec![],
     }
 }
 
@@ -108,6 +109,7 @@ fn write_inputs(dir: &Path) {
             .collect(),
         motions: rows,
         prediction_files: vec![],
+        warnings: vec![],
     };
     write_bytes(
         &dir.join("evaluate.json"),

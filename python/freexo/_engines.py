@@ -12,7 +12,10 @@ Output of ``convert INPUT... -o OUT``:
   CLI keeps in each file's ``freexo.*`` metadata; labels/events/warnings as the same JSON);
 - ``OUT/errors/`` — one row per file that failed (path, message: ``freexo convert``'s);
 - with ``--angles``: ``OUT/angles/subject=…/trial=…/`` (``path`` + the angles columns of
-  ``freexo angles``) and ``OUT/angles_errors/`` (path, message).
+  ``freexo angles``), ``OUT/angles_recordings/`` (one row per file whose angles were
+  computed: path, subject, trial, warnings — the JSON array of the fallbacks and degraded
+  methods that ``freexo angles`` keeps in the file's ``freexo.warnings``) and
+  ``OUT/angles_errors/`` (path, message).
 
 Exit status (the rule of ``freexo convert``, docs/convert.md#exit-status): 0 when every file
 was handled and the failed ones are within ``--max-failed N|P%`` (default 0), 3 when more
@@ -250,6 +253,21 @@ def split_files(files: pa.Table):
     ok = files.filter(pc.is_null(files["error"])).drop_columns(["error"])
     bad = files.filter(pc.is_valid(files["error"])).select(["path", "error"])
     return ok, bad.rename_columns(["path", "message"])
+
+
+#: The per-file columns of the angles rows kept in ``angles_recordings``.
+ANGLES_FILE_COLUMNS = ["path", "subject", "trial", "warnings"]
+
+
+def split_angles(rows: pa.Table):
+    """Angles rows (:func:`schemas`) as (the ``angles`` dataset's rows: without ``error`` and
+    ``warnings``; ``angles_recordings``: one row per file, :data:`ANGLES_FILE_COLUMNS`;
+    ``angles_errors``: path, message)."""
+    good, bad = split_files(rows)
+    files = good.select(ANGLES_FILE_COLUMNS)
+    files = pa.table({c: pc.cast(files[c], pa.string()) for c in ANGLES_FILE_COLUMNS})
+    files = files.group_by(ANGLES_FILE_COLUMNS).aggregate([]).sort_by("path")
+    return good.drop_columns(["warnings"]), files, bad
 
 
 #: The (path, content) batches with their ``--angles`` grouping key (:func:`session_keys_fn`).

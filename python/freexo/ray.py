@@ -133,10 +133,11 @@ def convert(
             lambda t: _engines.angles_table(t.select(["path", "content"]), opts),
             batch_format="pyarrow",
         )
-        good, errs = _engines.split_files(pa.concat_tables(ray.get(rows.to_arrow_refs())))
+        good, recs, errs = _engines.split_angles(pa.concat_tables(ray.get(rows.to_arrow_refs())))
         ray.data.from_arrow(good).write_parquet(
             os.path.join(out, "angles"), partition_cols=PARTITION, mode="overwrite"
         )
+        _engines.write_small(recs, out, "angles_recordings")
         _engines.write_small(errs, out, "angles_errors")
         summary.angles_failed = errs.num_rows
     return summary

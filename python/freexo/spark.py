@@ -116,12 +116,19 @@ def convert(
             lambda t: _engines.angles_table(t.select(["path", "content"]), opts).cast(target),
             _spark_schema(angles_schema),
         ).persist(StorageLevel.MEMORY_AND_DISK)
+        good = rows.where(F.col("error").isNull()).drop("error")
         (
-            rows.where(F.col("error").isNull())
-            .drop("error")
+            good.drop("warnings")
             .write.mode("overwrite")
             .partitionBy(*PARTITION)
             .parquet(os.path.join(out, "angles"))
+        )
+        (
+            good.select(*_engines.ANGLES_FILE_COLUMNS)
+            .distinct()
+            .coalesce(1)
+            .write.mode("overwrite")
+            .parquet(os.path.join(out, "angles_recordings"))
         )
         angle_errors = rows.where(F.col("error").isNotNull()).select(
             "path", F.col("error").alias("message")

@@ -696,7 +696,8 @@ fn engine_session_keys(
 /// engine_angles(paths, contents, *, markers=None, side="right", oc=None, model=None, gh="auto", fill_gaps=None, motive_up="y") -> pyarrow.Table
 ///
 /// `freexo angles` over whole sessions on Spark and Ray: per file its angles rows with
-/// `path`, `subject`, `trial`, or one row with its `error`.
+/// `path`, `subject`, `trial` and `warnings` (the file's `freexo.warnings` JSON array), or
+/// one row with its `error`.
 #[pyfunction]
 #[pyo3(signature = (paths, contents, *, markers=None, side="right", oc=None, model=None, gh="auto", fill_gaps=None, motive_up="y"))]
 #[allow(clippy::too_many_arguments)]

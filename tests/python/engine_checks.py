@@ -159,6 +159,16 @@ def check_angles(engine_out: Path, ref_out: Path, report, convert_report):
     }
     errors = pq.read_table(engine_out / "angles_errors").to_pylist()
     assert {local(e["path"]): e["message"] for e in errors} == failed
+    # Every file's warnings, as freexo angles keeps them in the file's freexo.warnings.
+    recs = pq.read_table(engine_out / "angles_recordings").to_pylist()
+    got = {local(r["path"]): json.loads(r["warnings"]) for r in recs}
+    assert len(got) == len(recs), "angles_recordings: a path twice"
+    want = {}
+    for f in (f for f in report["files"] if f["status"] == "ok"):
+        meta = pq.read_schema(f["outputs"][0]).metadata
+        want[json.loads(meta[b"freexo.angles"])["source"]] = json.loads(meta[b"freexo.warnings"])
+    assert got == want
+    assert any(want.values()), "the study's angles have no warning: the check would not bite"
     return n
 
 

@@ -87,5 +87,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     for t in evaluate_tables(&summary) {
         println!("{}", t.to_text());
     }
+    for w in &summary.warnings {
+        eprintln!("warning: {w}");
+    }
     Ok(ExitCode::SUCCESS)
 }

@@ -587,6 +587,17 @@ fn predict_all(
         .collect()
 }
 
+/// Appends each of `warnings` to `notes` as `warning: {context}: {w}`, once (a fallback or
+/// degraded method of any stage is shown, never silent: docs/angles.md#warnings).
+fn warn(notes: &mut Vec<String>, context: &str, warnings: &[String]) {
+    for w in warnings {
+        let line = format!("warning: {context}: {w}");
+        if !notes.contains(&line) {
+            notes.push(line);
+        }
+    }
+}
+
 /// Runs the experiment (see the module docs). `progress` reports the grid searches.
 pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<AdlOutput> {
     let mut stage_s = Vec::new();
@@ -629,6 +640,7 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
     report.write_json(&bcfg)?;
     let mut sessions: Vec<Session> = Vec::new();
     for (inp, f) in inputs.iter().zip(&report.files) {
+        warn(&mut notes, &inp.path.display().to_string(), &f.warnings);
         let Some(out) = f.outputs.first() else {
             notes.push(format!(
                 "angles failed for {}: {}",
@@ -699,15 +711,21 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
         };
         let names: Vec<String> = rest.iter().map(|t| t.path.display().to_string()).collect();
         let out = train(&rest, &names, &tc, progress)?;
+        let within_s = format!("within {}", s.name);
+        warn(&mut notes, &within_s, &out.model.doc.warnings);
         let model_path = cfg.out_dir.join(format!("within_{}.model.json", s.name));
         super::io::write_bytes(&model_path, out.model.to_json().as_bytes())?;
         let frames = predict_all(&out.model, &test)?;
+        for f in &frames {
+            warn(&mut notes, &format!("{within_s}: {}", f.trial), &f.warnings);
+        }
         within.extend(rows_by_motion(&format!("within {}", s.name), &frames));
         report_predictions.extend(frames);
         if cfg.ik {
             for t in &test {
                 match run_trial(&out.model, &kin, t, SolverChoice::Both) {
                     Ok(r) => ik_runs.extend(r.into_iter().map(|mut f| {
+                        warn(&mut notes, &format!("{within_s}: {}", f.trial), &f.warnings);
                         f.motion = format!("{} ({})", f.motion, s.name);
                         f
                     })),
@@ -732,6 +750,11 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
             .map(|t| t.path.display().to_string())
             .collect();
         let out = train(&train_trials, &names, &cfg.train, progress)?;
+        warn(
+            &mut notes,
+            &format!("cross {}", a.name),
+            &out.model.doc.warnings,
+        );
         let params: MlsSvrParams = out.params;
         super::io::write_bytes(
             &cfg.out_dir.join(format!("cross_{}.model.json", a.name)),
@@ -740,6 +763,9 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
         for b in &sessions[1..] {
             let proto = format!("cross {}→{}", a.name, b.name);
             let frames = predict_all(&out.model, &b.with_remedy(cfg.remedy))?;
+            for f in &frames {
+                warn(&mut notes, &format!("{proto}: {}", f.trial), &f.warnings);
+            }
             cross.extend(rows_by_motion(&proto, &frames));
             report_predictions.extend(frames);
             // each remedy with the hyper-parameters chosen above, all motions pooled
@@ -750,6 +776,11 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
                     ..cfg.train.clone()
                 };
                 let m = train(&tt, &names, &fixed, progress)?;
+                warn(
+                    &mut notes,
+                    &format!("cross {}, offsets {}", a.name, r.name()),
+                    &m.model.doc.warnings,
+                );
                 let mut frames = predict_all(&m.model, &b.with_remedy(*r))?;
                 for f in &mut frames {
                     f.motion = "all".into();

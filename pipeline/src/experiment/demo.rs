@@ -287,11 +287,12 @@ pub fn run_demo(cfg: &DemoConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> R
         tables.push(ik_table(s));
     }
     tables.push(paper_table());
-    // The stages' warnings (also in model.json and ik.json): never silent.
+    // The stages' warnings (also in model.json, evaluate.json and ik.json): never silent.
     let stage_warnings = model
         .doc
         .warnings
         .iter()
+        .chain(&summary.warnings)
         .chain(ik_summary.iter().flat_map(|s| &s.warnings));
     notes.extend(stage_warnings.map(|w| format!("warning: {w}")));
     Ok(DemoOutput {

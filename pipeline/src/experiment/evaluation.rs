@@ -55,7 +55,29 @@ pub fn predict_trial(
         mls_pr: col(&mls, 1),
         poly_ed: col(&poly, 0),
         poly_pr: col(&poly, 1),
+        warnings: Vec::new(),
     };
+    if let Some((lo_rad, hi_rad)) = freexo_core::mlssvr::surrogate::support_box(&model.mlssvr) {
+        let finite = trial
+            .humerus
+            .iter()
+            .filter(|x| x.iter().all(|v| v.is_finite()));
+        let (total, frames) = finite.fold((0, 0), |(n, out), x| {
+            let inside = (0..2).all(|a| x[a] >= lo_rad[a] && x[a] <= hi_rad[a]);
+            (n + 1, out + usize::from(!inside))
+        });
+        if frames > 0 {
+            crate::warnings::push(
+                &mut p.warnings,
+                crate::warnings::Warning::EvalExtrapolation {
+                    frames,
+                    total,
+                    lo_rad,
+                    hi_rad,
+                },
+            );
+        }
+    }
     if let Some(hz) = filter_hz {
         let f = Butterworth::low_pass(model.doc.filter_order, hz, trial.rate_hz()).map_err(core)?;
         for v in [&mut p.mls_ed, &mut p.mls_pr, &mut p.poly_ed, &mut p.poly_pr] {
@@ -140,5 +162,9 @@ pub fn summarise(
         trials,
         motions,
         prediction_files,
+        warnings: frames
+            .iter()
+            .flat_map(|p| p.warnings.iter().map(move |w| format!("{}: {w}", p.trial)))
+            .collect(),
     }
 }

@@ -79,6 +79,9 @@ pub struct PredictionFrames {
     pub poly_ed: Vec<f64>,
     /// Polynomial predicted φpr, rad.
     pub poly_pr: Vec<f64>,
+    /// The trial's [`crate::warnings::Warning`] messages (extrapolation); the file's
+    /// [`schema::keys::WARNINGS`].
+    pub warnings: Vec<String>,
 }
 
 impl PredictionFrames {
@@ -109,7 +112,11 @@ impl PredictionFrames {
             nullable_f64(&self.poly_ed),
             nullable_f64(&self.poly_pr),
         ];
-        RecordBatch::try_new(schema::predictions_schema(), cols).expect("schema matches")
+        RecordBatch::try_new(
+            with_warnings(&schema::predictions_schema(), &self.warnings),
+            cols,
+        )
+        .expect("schema matches")
     }
 
     /// Reads a predictions Parquet file (checks its kind).
@@ -136,6 +143,7 @@ impl PredictionFrames {
             mls_pr: t.f64(pc::MLS_PR)?,
             poly_ed: t.f64(pc::POLY_ED)?,
             poly_pr: t.f64(pc::POLY_PR)?,
+            warnings: table_warnings(t),
         })
     }
 }
@@ -244,14 +252,8 @@ impl IkFrames {
                 warnings.push(w.clone());
             }
         }
-        let mut meta = schema::ik_schema().metadata().clone();
-        meta.insert(
-            schema::keys::WARNINGS,
-            serde_json::to_string(&warnings).unwrap_or_else(|_| "[]".into()),
-        );
-        let schema =
-            Arc::new(arrow_schema::Schema::clone(&schema::ik_schema()).with_metadata(meta));
-        RecordBatch::try_new(schema, cols).expect("schema matches")
+        RecordBatch::try_new(with_warnings(&schema::ik_schema(), &warnings), cols)
+            .expect("schema matches")
     }
 
     /// Reads an ik Parquet file: one [`IkFrames`] per solver, in order of first appearance.
@@ -278,10 +280,7 @@ impl IkFrames {
         let ep = t.f64(ikc::E_POS)?;
         let it = t.i64(ikc::ITERATIONS)?;
         let cv = t.bools(ikc::CONVERGED)?;
-        let warnings: Vec<String> = t
-            .metadata(schema::keys::WARNINGS)
-            .and_then(|w| serde_json::from_str(w).ok())
-            .unwrap_or_default();
+        let warnings = table_warnings(t);
         let mut out: Vec<IkFrames> = Vec::new();
         for i in 0..t.n_rows() {
             let pos = match out.iter().position(|r| r.solver == solver[i]) {
@@ -369,6 +368,9 @@ pub struct EvaluateSummary {
     pub motions: Vec<ScoreRow>,
     /// Per-frame prediction files written, relative to the summary's directory.
     pub prediction_files: Vec<String>,
+    /// Every trial's warnings ([`PredictionFrames::warnings`]), each prefixed with its trial.
+    #[serde(default)]
+    pub warnings: Vec<String>,
 }
 
 /// One line of the Table 2-like IK summary: one solver on one motion.
@@ -489,4 +491,21 @@ impl IkSummaryRow {
             },
         }
     }
+}
+
+/// `schema` with `warnings` as its [`schema::keys::WARNINGS`] metadata (a JSON array).
+fn with_warnings(schema: &arrow_schema::SchemaRef, warnings: &[String]) -> arrow_schema::SchemaRef {
+    let mut meta = schema.metadata().clone();
+    meta.insert(
+        schema::keys::WARNINGS.to_string(),
+        serde_json::to_string(warnings).unwrap_or_else(|_| "[]".into()),
+    );
+    Arc::new(arrow_schema::Schema::clone(schema).with_metadata(meta))
+}
+
+/// A table's [`schema::keys::WARNINGS`] (none when absent or not a JSON array of strings).
+fn table_warnings(t: &Table) -> Vec<String> {
+    t.metadata(schema::keys::WARNINGS)
+        .and_then(|w| serde_json::from_str(w).ok())
+        .unwrap_or_default()
 }

@@ -496,6 +496,7 @@ pub fn run_trial(
         }
         let mut counts = SolveCounts::default();
         let mut q: Option<Joints> = None;
+        let (mut no_girdle, mut humerus_missing) = (0usize, 0usize);
         for i in 0..trial.len() {
             let target = [g[0][i], g[1][i]];
             let sol = match (tg[i], target.iter().all(|v| v.is_finite())) {
@@ -516,9 +517,24 @@ pub fn run_trial(
                     counts.add(&s);
                     Some(s)
                 }
-                _ => None,
+                (Some(_), false) => {
+                    no_girdle += 1;
+                    humerus_missing += usize::from(!trial.humerus[i].iter().all(|v| v.is_finite()));
+                    None
+                }
+                (None, _) => None,
             };
             push(&mut r, target, sol.as_ref());
+        }
+        if no_girdle > 0 {
+            warnings::push(
+                &mut r.warnings,
+                Warning::IkNoGirdleTarget {
+                    frames: no_girdle,
+                    total: tg.iter().filter(|t| t.is_some()).count(),
+                    humerus_missing,
+                },
+            );
         }
         counts.warnings("jik", &mut r.warnings);
         out.push(r);
