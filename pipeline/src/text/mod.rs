@@ -254,6 +254,11 @@ pub(crate) fn cells(line: &str, sep: char) -> std::str::Split<'_, char> {
 const MAX_FRAME_JUMP: usize = 1_000_000;
 /// Largest number of marker samples a text reader accepts.
 pub(crate) const MAX_SAMPLES: usize = 500_000_000;
+/// Largest number of gap samples (skipped frames × markers) a file may make a reader fill, in
+/// all: 100 million (2.4 GB of positions). Without it, a few kilobytes of rows whose frame
+/// numbers each jump by just under [`MAX_FRAME_JUMP`] would fill up to [`MAX_SAMPLES`]
+/// (12 GB); a real export skips a few dropped frames, not millions.
+const MAX_GAP_SAMPLES: usize = 100_000_000;
 
 /// Places rows by their frame number: `frame − first` is the row index; skipped numbers
 /// become gap frames (NaN), and a frame number that does not increase is an error.
@@ -263,6 +268,10 @@ pub(crate) struct FrameCursor {
     pub first: Option<u32>,
     /// Frames so far (including filled gaps).
     pub n_frames: usize,
+    /// Gap frames filled so far.
+    gap_frames: usize,
+    /// The gap-sample limit; `None` = [`MAX_GAP_SAMPLES`] (tests set a small one).
+    gap_limit: Option<usize>,
 }
 
 impl FrameCursor {
@@ -282,8 +291,16 @@ impl FrameCursor {
             Some(i) if (i + 1).saturating_mul(n_markers.max(1)) > MAX_SAMPLES => {
                 Err("more than 500 million marker samples")
             }
+            Some(i)
+                if (self.gap_frames + (i - self.n_frames.min(i)))
+                    .saturating_mul(n_markers.max(1))
+                    > self.gap_limit.unwrap_or(MAX_GAP_SAMPLES) =>
+            {
+                Err("frame numbers skip more than 100 million marker samples in all")
+            }
             Some(i) if i >= self.n_frames => {
                 positions.resize(i * n_markers, [f64::NAN; 3]);
+                self.gap_frames += i - self.n_frames;
                 self.n_frames = i + 1;
                 Ok(())
             }
@@ -473,6 +490,28 @@ mod tests {
         assert!(c.place(1, 3, &mut v).is_err(), "no repeated frame");
         c.place(3, 3, &mut v).unwrap();
         assert_eq!((c.n_frames, v.len()), (3, 6));
+        // One jump of 999 999 frames of 200 markers is 2·10⁸ gap samples: refused before the
+        // allocation (the first row is frame 0).
+        let mut c = FrameCursor::default();
+        let mut v = Vec::new();
+        c.place(0, 200, &mut v).unwrap();
+        v.resize(200, [0.0; 3]);
+        let e = c.place(1_000_000, 200, &mut v).unwrap_err();
+        assert!(e.contains("100 million"), "{e}");
+        assert_eq!(v.len(), 200);
+        // The limit counts the gaps of the whole file, not one jump: with a limit of 100 gap
+        // samples and 10 markers, ten jumps of one gap frame pass and the eleventh is refused.
+        let mut c = FrameCursor {
+            gap_limit: Some(100),
+            ..FrameCursor::default()
+        };
+        let mut v = Vec::new();
+        let refused = (0..20u32).find_map(|k| {
+            let r = c.place(2 * k, 10, &mut v);
+            v.resize(c.n_frames * 10, [0.0; 3]);
+            r.err().map(|e| (k, e))
+        });
+        assert_eq!(refused.map(|(k, _)| k), Some(11));
     }
 
     #[test]
