@@ -332,6 +332,53 @@ fn subject_prefixes_are_stripped() {
     assert_eq!(ktk.original_units, "m");
 }
 
+/// Vicon declares every subject but may write one subject's labels bare: bioptim_exo's F3 files
+/// declare `SLT_RD` and `Table` (SUBJECTS:NAMES, LABEL_PREFIXES) and prefix only the table's
+/// five markers. The bare labels are the unused declared subject's, so the trial's subject is
+/// SLT_RD, as in its session's other trials (F3_dessiner_02 declares SLT_RD alone), and the
+/// disagreement is warned. Files whose prefixes are all used (Martin and Kinova) or that
+/// declare one subject (F0) are read as before, without the warning.
+#[test]
+fn bare_labels_belong_to_the_declared_subject_without_a_prefix() {
+    let adl = ws().join("datasets/adl");
+    let f3 = c3d::read(&adl.join("bioptim_exo/F3/F3_boire_01.c3d")).unwrap();
+    assert_eq!(f3.subject.as_deref(), Some("SLT_RD"));
+    let w: Vec<&String> = f3
+        .warnings
+        .iter()
+        .filter(|w| w.starts_with("SUBJECTS:"))
+        .collect();
+    assert_eq!(w.len(), 1, "{:?}", f3.warnings);
+    assert!(
+        w[0].contains("22 labels carry no subject prefix; taken as SLT_RD's")
+            && w[0].contains(
+                "subject SLT_RD (22 markers, not Table (5); the prefixes alone gave Table)"
+            ),
+        "{}",
+        w[0]
+    );
+    let per_marker: Vec<String> = serde_json::from_str(&f3.extra["c3d.marker_subjects"]).unwrap();
+    assert_eq!(per_marker.iter().filter(|s| *s == "SLT_RD").count(), 22);
+    assert_eq!(per_marker.iter().filter(|s| *s == "Table").count(), 5);
+    let alone = c3d::read(&adl.join("bioptim_exo/F3/F3_dessiner_02.c3d")).unwrap();
+    assert_eq!(alone.subject.as_deref(), Some("SLT_RD"));
+    for (file, subject) in [
+        ("bioptim_exo/F0/F0_boire_05.c3d", "SLT_RD"),
+        (
+            "bioptim_exo_martin/f3/kinova_martin_boire_f3_1.c3d",
+            "Martin",
+        ),
+    ] {
+        let rec = c3d::read(&adl.join(file)).unwrap();
+        assert_eq!(rec.subject.as_deref(), Some(subject), "{file}");
+        assert!(
+            !rec.warnings.iter().any(|w| w.starts_with("SUBJECTS:")),
+            "{file}: {:?}",
+            rec.warnings
+        );
+    }
+}
+
 // ---------------------------------------------------------------- writer ----------------
 
 /// A deterministic synthetic recording with gaps, analog data, events and a subject.

@@ -265,10 +265,25 @@ pub(crate) fn decode(
     }
     let SubjectLabels {
         labels,
-        marker_subjects,
-        subject: best,
-        subjects,
+        mut marker_subjects,
+        subject: mut best,
+        mut subjects,
     } = split_subject_prefixes(&named, params.strings("SUBJECTS", "LABEL_PREFIXES"));
+    if let Some(owner) = bare_labels_owner(
+        params.strings("SUBJECTS", "NAMES"),
+        &subjects,
+        &labels,
+        &marker_subjects,
+    ) {
+        attribute_bare_labels(
+            &owner,
+            &labels,
+            &mut marker_subjects,
+            &mut subjects,
+            &mut best,
+            &mut warnings,
+        );
+    }
     let mut extra = BTreeMap::new();
     let subject = best.or_else(|| {
         params
@@ -667,4 +682,87 @@ fn events(params: &Parameters, hdr: &Header) -> Vec<Event> {
         });
     }
     out
+}
+
+/// Whether `label` names a marker (not a `*N` placeholder for a point without a label).
+fn is_named(label: &str) -> bool {
+    !(label.starts_with('*') && label[1..].bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// The subject the labels without a prefix belong to, by the file's own evidence: Vicon
+/// Nexus declares every subject in SUBJECTS:NAMES (and its prefix in LABEL_PREFIXES) but may
+/// write one subject's labels bare (bioptim_exo's F3: `SLT_RD` and `Table` declared, only
+/// `Table:Table1..5` prefixed, the 23–25 anatomical markers bare). When exactly one declared
+/// subject has no prefixed label and some named labels are bare, they are that subject's.
+/// `None` otherwise (no declared subject, every one in use, or several unused: no evidence).
+fn bare_labels_owner(
+    declared: &[String],
+    seen: &[String],
+    labels: &[String],
+    marker_subjects: &[Option<String>],
+) -> Option<String> {
+    let any_bare = labels
+        .iter()
+        .zip(marker_subjects)
+        .any(|(l, s)| s.is_none() && is_named(l));
+    if !any_bare || seen.is_empty() {
+        return None;
+    }
+    let mut unused = declared
+        .iter()
+        .map(|d| d.trim())
+        .filter(|d| !d.is_empty() && !seen.iter().any(|s| s == d));
+    match (unused.next(), unused.next()) {
+        (Some(owner), None) => Some(owner.to_string()),
+        _ => None,
+    }
+}
+
+/// Gives `owner` the bare named labels, makes it the recording's subject when it then has the
+/// most markers, and says so in `warnings` (the labels and the declared prefixes disagree).
+fn attribute_bare_labels(
+    owner: &str,
+    labels: &[String],
+    marker_subjects: &mut [Option<String>],
+    subjects: &mut Vec<String>,
+    best: &mut Option<String>,
+    warnings: &mut Vec<String>,
+) {
+    let mut n_bare = 0;
+    for (l, s) in labels.iter().zip(marker_subjects.iter_mut()) {
+        if s.is_none() && is_named(l) {
+            *s = Some(owner.to_string());
+            n_bare += 1;
+        }
+    }
+    subjects.push(owner.to_string());
+    let count = |name: &str| {
+        marker_subjects
+            .iter()
+            .filter(|s| s.as_deref() == Some(name))
+            .count()
+    };
+    let before = best.clone();
+    let (top, n_top) = subjects
+        .iter()
+        .map(|s| (s.clone(), count(s)))
+        .fold(None::<(String, usize)>, |acc, (s, n)| match acc {
+            Some((_, m)) if m >= n => acc,
+            _ => Some((s, n)),
+        })
+        .expect("owner was pushed");
+    *best = Some(top.clone());
+    let others: Vec<String> = subjects
+        .iter()
+        .filter(|s| s.as_str() != top)
+        .map(|s| format!("{s} ({})", count(s)))
+        .collect();
+    warnings.push(format!(
+        "SUBJECTS: {n_bare} labels carry no subject prefix; taken as {owner}'s, the one declared subject (SUBJECTS:NAMES) none of whose labels has its prefix; subject {top} ({n_top} markers{}{})",
+        if others.is_empty() { String::new() } else { format!(", not {}", others.join(", ")) },
+        match before {
+            Some(b) if b != top => format!("; the prefixes alone gave {b}"),
+            _ => String::new(),
+        }
+    ));
 }
