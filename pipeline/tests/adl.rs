@@ -15,8 +15,9 @@ use freexo_pipeline::motion_map::MotionMap;
 use freexo_pipeline::presets::{Preset, S2M_SHOULDER};
 use std::path::{Path, PathBuf};
 
-/// The motion map of the docs (docs/angles.md, docs/experiment.md).
-const MAP: &str = "boire=reach_to_mouth,manger=eat,tete=touch_head,dessiner=clean_table,dents=brush_teeth,aisselle=wash_armpit";
+/// The motion map of the docs (docs/angles.md, docs/experiment.md): both subjects' spellings
+/// (`dents` in bioptim_exo, `dent` in bioptim_exo_martin).
+const MAP: &str = "boire=reach_to_mouth,manger=eat,tete=touch_head,dessiner=clean_table,dents=brush_teeth,dent=brush_teeth,aisselle=wash_armpit";
 
 fn data() -> Option<PathBuf> {
     let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../datasets/adl/bioptim_exo");
@@ -352,4 +353,128 @@ fn real_data_demo_runs() {
             res.notes
         );
     }
+}
+
+/// Both subjects' folders (`datasets/adl`: bioptim_exo and bioptim_exo_martin).
+fn both_subjects() -> PathBuf {
+    data().unwrap().parent().unwrap().to_path_buf()
+}
+
+/// The second subject's files: every role of the preset resolves on its anatomical markers,
+/// and none on the Kinova robot's (`First_link_end`, `fourth_link_*`, …) or the table's.
+#[test]
+fn s2m_preset_resolves_every_role_on_the_second_subject_and_ignores_the_robot() {
+    let preset = Preset::builtin(S2M_SHOULDER).unwrap();
+    let files = c3d_files(&both_subjects().join("bioptim_exo_martin"));
+    assert_eq!(files.len(), 13);
+    let mut robot_seen = 0;
+    for f in &files {
+        let rec = freexo_pipeline::sniff::read_with(f, &Default::default()).unwrap();
+        assert_eq!(rec.subject.as_deref(), Some("Martin"), "{}", f.display());
+        let r = preset.resolve(&rec, f).unwrap();
+        assert!(
+            r.missing.is_empty(),
+            "{}: missing {:?}",
+            f.display(),
+            r.missing
+        );
+        let roles = MarkerRoles::from_preset(&preset, Side::Right);
+        let robot = |l: &str| l.contains("link") || l.contains("_end") || l.starts_with("Table");
+        robot_seen += rec.labels.iter().filter(|l| robot(l)).count();
+        for role in [
+            Role::IJ,
+            Role::PX,
+            Role::C7,
+            Role::T8,
+            Role::SC,
+            Role::AC,
+            Role::AA,
+            Role::TS,
+            Role::AI,
+            Role::EL,
+            Role::EM,
+            Role::RS,
+            Role::US,
+        ] {
+            let i = roles
+                .find(&rec, role)
+                .unwrap_or_else(|| panic!("{}: {role:?}", f.display()));
+            assert!(
+                !robot(&rec.labels[i]),
+                "{}: {role:?} = {}",
+                f.display(),
+                rec.labels[i]
+            );
+        }
+    }
+    assert!(robot_seen > 0, "the robot's markers are in the files");
+}
+
+/// The two-subject study as one run (`freexo demo --data datasets/adl`): sessions keyed by
+/// (subject, session), the calibration trials (no motion of the map) left out and named,
+/// within-session per session, cross-session per subject, leave-one-subject-out, and every
+/// row naming its subject.
+#[test]
+fn two_subject_demo_runs_every_protocol() {
+    let out = tempfile::tempdir().unwrap();
+    let cfg = AdlConfig {
+        data: both_subjects(),
+        out_dir: out.path().to_path_buf(),
+        preset: Preset::builtin(S2M_SHOULDER).unwrap(),
+        motion_map: Some(MotionMap::parse_inline(MAP).unwrap()),
+        remedy: OffsetRemedy::Rest,
+        test_motion: "touch_head".into(),
+        train: TrainConfig {
+            grid: quick_grid(),
+            max_samples: Some(300),
+            ..TrainConfig::default()
+        },
+        kinematic_model: None,
+        ik: false,
+    };
+    let res = run_adl(&cfg, &|_, _| {}).unwrap();
+    for t in &res.tables {
+        println!("{}", t.to_text());
+    }
+    let labels: Vec<String> = res.sessions.iter().map(|s| s.label()).collect();
+    assert_eq!(labels, ["Martin/f3", "Martin/f6", "SLT_RD/F0", "SLT_RD/F3"]);
+    assert!(
+        res.notes.iter().any(|n| n.starts_with("not used (3 trials")
+            && n.contains("Martin/martin_statique")
+            && n.contains("Martin/martin_dynamique")),
+        "{:?}",
+        res.notes
+    );
+    // Within: 4 sessions × 2 models on touch head.
+    assert_eq!(res.within.len(), 8);
+    // Cross: per subject, the second session's motions (5 each) × 2 models.
+    assert_eq!(res.cross.len(), 20);
+    // Leave-one-subject-out: Martin's 5 motions and SLT_RD's 6, × 2 models.
+    assert_eq!(res.loso.len(), 22);
+    for r in res.within.iter().chain(&res.cross).chain(&res.loso) {
+        assert!(r.protocol.contains(&r.subject), "{r:?}");
+        assert!(r.rmse_rad.iter().all(|e| e.is_finite()), "{r:?}");
+    }
+    for r in &res.loso {
+        let train = r.protocol.split(" → ").next().unwrap();
+        assert!(
+            !train.contains(&r.subject),
+            "{r:?}: the tested subject trains"
+        );
+    }
+    let brush: Vec<&str> = res
+        .cross
+        .iter()
+        .filter(|r| r.motion == "brush_teeth")
+        .map(|r| r.subject.as_str())
+        .collect();
+    assert!(
+        brush.contains(&"Martin") && brush.contains(&"SLT_RD"),
+        "both spellings: {brush:?}"
+    );
+    let text: String = res.tables.iter().map(|t| t.to_text()).collect();
+    assert!(text.contains("Leave-one-subject-out"));
+    // The rest-posture decomposition compares sessions of one subject only.
+    assert!(text.contains("Martin/f6 − Martin/f3") && text.contains("SLT_RD/F3 − SLT_RD/F0"));
+    assert!(!text.contains("Martin/f3 − SLT_RD") && !text.contains("SLT_RD/F0 − Martin"));
 }

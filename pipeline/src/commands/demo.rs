@@ -122,7 +122,7 @@ fn run_real(args: &Args, start: Instant) -> anyhow::Result<ExitCode> {
             .iter()
             .map(|t| format!("{} = {}", t.trial, t.motion))
             .collect();
-        println!("session {}: {}", s.name, m.join(", "));
+        println!("session {}: {}", s.label(), m.join(", "));
     }
     for t in &out.tables {
         println!("{}", t.to_text());

@@ -112,9 +112,11 @@ pub struct AdlConfig {
     pub ik: bool,
 }
 
-/// One session's trials and their angles metadata.
+/// One session's trials and their angles metadata: a (subject, session) of the study.
 #[derive(Debug, Clone)]
 pub struct Session {
+    /// Subject (the recordings' own, `freexo angles`' `subject`).
+    pub subject: String,
     /// Session name (the folder).
     pub name: String,
     /// Trials (motion named by the map).
@@ -126,6 +128,11 @@ pub struct Session {
 }
 
 impl Session {
+    /// `subject/session`, the name every table row and file of the session carries.
+    pub fn label(&self) -> String {
+        format!("{}/{}", self.subject, self.name)
+    }
+
     /// All finite (φpo, φed, φpr) of the session.
     fn samples(&self) -> Vec<[f64; 3]> {
         self.trials
@@ -189,8 +196,10 @@ impl Session {
 /// One score row of the real-data tables.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct AdlRow {
-    /// Protocol (`within F0`, `cross F0→F3`, …).
+    /// Protocol (`within SLT_RD/F0`, `cross SLT_RD F0→F3`, `leave-one-subject-out`, …).
     pub protocol: String,
+    /// The subject tested.
+    pub subject: String,
     /// Motion tested.
     pub motion: String,
     /// `mls_svr` or `polynomial`.
@@ -222,8 +231,8 @@ fn std_of(v: &[f64]) -> f64 {
     (f.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt()
 }
 
-/// Score rows per motion (trials of a motion pooled), both models.
-pub fn rows_by_motion(protocol: &str, frames: &[PredictionFrames]) -> Vec<AdlRow> {
+/// Score rows per motion (trials of a motion pooled), both models; `subject` is the tested one.
+pub fn rows_by_motion(protocol: &str, subject: &str, frames: &[PredictionFrames]) -> Vec<AdlRow> {
     let mut motions: Vec<String> = Vec::new();
     for p in frames {
         if !motions.contains(&p.motion) {
@@ -244,6 +253,7 @@ pub fn rows_by_motion(protocol: &str, frames: &[PredictionFrames]) -> Vec<AdlRow
             let (a, b) = (score(&ed, &ped), score(&pr, &ppr));
             rows.push(AdlRow {
                 protocol: protocol.into(),
+                subject: subject.into(),
                 motion: m.clone(),
                 model: model.into(),
                 n: a.n,
@@ -295,6 +305,7 @@ pub fn score_table(caption: &str, rows: &[AdlRow]) -> TextTable {
         ),
         headers: [
             "protocol",
+            "subject",
             "motion",
             "model",
             "n",
@@ -313,6 +324,7 @@ pub fn score_table(caption: &str, rows: &[AdlRow]) -> TextTable {
             .map(|r| {
                 vec![
                     r.protocol.clone(),
+                    r.subject.clone(),
                     r.motion.clone(),
                     r.model.clone(),
                     r.n.to_string(),
@@ -332,8 +344,10 @@ pub fn score_table(caption: &str, rows: &[AdlRow]) -> TextTable {
 /// Per-session measurements behind the cross-session offset (thorax frame, m and rad).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SessionOffsets {
-    /// Session.
+    /// Session (`subject/session`, [`Session::label`]).
     pub session: String,
+    /// Subject.
+    pub subject: String,
     /// `Oc`, thorax frame, m.
     pub oc_m: [f64; 3],
     /// Girdle radius r_cs, m.
@@ -381,7 +395,7 @@ fn med3(v: &[Vector3<f64>]) -> [f64; 3] {
 /// Measures a session's offsets from its recordings (re-read) and angles metadata.
 pub fn session_offsets(s: &Session, roles: &MarkerRoles, side: Side) -> Result<SessionOffsets> {
     let meta = s.meta.first().ok_or_else(|| Error::Malformed {
-        path: s.name.clone().into(),
+        path: s.label().into(),
         field: "trials".into(),
         value: "0".into(),
         reason: "a session without trials".into(),
@@ -453,7 +467,8 @@ pub fn session_offsets(s: &Session, roles: &MarkerRoles, side: Side) -> Result<S
         median(&po)
     };
     Ok(SessionOffsets {
-        session: s.name.clone(),
+        session: s.label(),
+        subject: s.subject.clone(),
         oc_m: oc.oc_m,
         r_cs_m: oc.r_cs_m,
         oc_sc_m: oc.sc_distance_median_m.unwrap_or(f64::NAN),
@@ -532,8 +547,12 @@ pub fn offsets_tables(off: &[SessionOffsets]) -> Vec<TextTable> {
             .collect(),
     };
     let mut rows = Vec::new();
-    if let Some(a) = off.first() {
-        for b in &off[1..] {
+    // The first session of each subject against each other one of the same subject.
+    for (i, a) in off.iter().enumerate() {
+        if off[..i].iter().any(|o| o.subject == a.subject) {
+            continue;
+        }
+        for b in off[i + 1..].iter().filter(|o| o.subject == a.subject) {
             if let Some([tot, ocp, ghp]) = rest_decomposition(a, b) {
                 for (what, v) in [("total", tot), ("Oc fit", ocp), ("GH position", ghp)] {
                     rows.push(vec![
@@ -559,12 +578,15 @@ pub fn offsets_tables(off: &[SessionOffsets]) -> Vec<TextTable> {
 /// What the real-data experiment produced.
 #[derive(Debug, Clone)]
 pub struct AdlOutput {
-    /// Sessions read (sorted by name).
+    /// Sessions read (sorted by subject, then name; trials the motion map names).
     pub sessions: Vec<Session>,
     /// Within-session rows (per session, test motion).
     pub within: Vec<AdlRow>,
-    /// Cross-session rows with the chosen remedy (per motion).
+    /// Cross-session rows with the chosen remedy (per subject and motion).
     pub cross: Vec<AdlRow>,
+    /// Leave-one-subject-out rows with the chosen remedy (per tested subject and motion;
+    /// empty with one subject).
+    pub loso: Vec<AdlRow>,
     /// Cross-session rows per remedy (fixed hyper-parameters), all remedies.
     pub remedies: Vec<(OffsetRemedy, Vec<AdlRow>)>,
     /// Offset analysis per session.
@@ -584,6 +606,20 @@ fn predict_all(
     trials
         .iter()
         .map(|t| predict_trial(model, t, model.doc.filter_hz))
+        .collect()
+}
+
+/// `label` as part of a file name (`/` and other separators as `_`).
+fn file_part(label: &str) -> String {
+    label
+        .chars()
+        .map(|c| {
+            if c.is_alphanumeric() || "-_.".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
         .collect()
 }
 
@@ -639,6 +675,7 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
     );
     report.write_json(&bcfg)?;
     let mut sessions: Vec<Session> = Vec::new();
+    let mut unmapped: Vec<String> = Vec::new();
     for (inp, f) in inputs.iter().zip(&report.files) {
         warn(&mut notes, &inp.path.display().to_string(), &f.warnings);
         let Some(out) = f.outputs.first() else {
@@ -651,14 +688,23 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
         };
         let table = AnglesTable::read_parquet(out)?;
         let mut trial = AnglesTrial::read(out)?;
-        if let Some(m) = &cfg.motion_map {
-            m.apply(std::slice::from_mut(&mut trial));
+        if let Some(m) = &cfg.motion_map
+            && !m.apply(std::slice::from_mut(&mut trial)).is_empty()
+        {
+            // Not an ADL of the map (a static or functional calibration trial, say): its
+            // angles are written, but no protocol trains or tests on it.
+            unmapped.push(format!("{}/{}", table.meta.subject, trial.trial));
+            continue;
         }
-        let name = table.meta.session.clone();
-        let s = match sessions.iter_mut().position(|s| s.name == name) {
+        let (subject, name) = (table.meta.subject.clone(), table.meta.session.clone());
+        let s = match sessions
+            .iter_mut()
+            .position(|s| s.subject == subject && s.name == name)
+        {
             Some(i) => &mut sessions[i],
             None => {
                 sessions.push(Session {
+                    subject,
                     name,
                     trials: vec![],
                     meta: vec![],
@@ -671,7 +717,20 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
         s.meta.push(table.meta);
         s.sources.push(inp.path.clone());
     }
-    sessions.sort_by(|a, b| a.name.cmp(&b.name));
+    sessions.sort_by(|a, b| (&a.subject, &a.name).cmp(&(&b.subject, &b.name)));
+    if !unmapped.is_empty() {
+        notes.push(format!(
+            "not used ({} trials no pattern of the motion map names): {}",
+            unmapped.len(),
+            unmapped.join(", ")
+        ));
+    }
+    let subjects: Vec<String> = sessions.iter().fold(Vec::new(), |mut v, s| {
+        if !v.contains(&s.subject) {
+            v.push(s.subject.clone());
+        }
+        v
+    });
     lap("angles", &mut stage_s);
     if sessions.is_empty() {
         return Err(Error::NoUsableFrames {
@@ -689,6 +748,7 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
     // test motion), then cross-session.
     let mut report_predictions: Vec<PredictionFrames> = Vec::new();
     for s in &sessions {
+        let label = s.label();
         let (test, rest): (Vec<AnglesTrial>, Vec<AnglesTrial>) = s
             .trials
             .iter()
@@ -696,8 +756,7 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
             .partition(|t| t.motion == cfg.test_motion);
         if test.is_empty() || rest.is_empty() {
             notes.push(format!(
-                "within-session {}: skipped ({} {} trial(s), {} other)",
-                s.name,
+                "within-session {label}: skipped ({} {} trial(s), {} other)",
                 test.len(),
                 cfg.test_motion,
                 rest.len()
@@ -711,22 +770,24 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
         };
         let names: Vec<String> = rest.iter().map(|t| t.path.display().to_string()).collect();
         let out = train(&rest, &names, &tc, progress)?;
-        let within_s = format!("within {}", s.name);
+        let within_s = format!("within {label}");
         warn(&mut notes, &within_s, &out.model.doc.warnings);
-        let model_path = cfg.out_dir.join(format!("within_{}.model.json", s.name));
+        let model_path = cfg
+            .out_dir
+            .join(format!("within_{}.model.json", file_part(&label)));
         super::io::write_bytes(&model_path, out.model.to_json().as_bytes())?;
         let frames = predict_all(&out.model, &test)?;
         for f in &frames {
             warn(&mut notes, &format!("{within_s}: {}", f.trial), &f.warnings);
         }
-        within.extend(rows_by_motion(&format!("within {}", s.name), &frames));
+        within.extend(rows_by_motion(&within_s, &s.subject, &frames));
         report_predictions.extend(frames);
         if cfg.ik {
             for t in &test {
                 match run_trial(&out.model, &kin, t, SolverChoice::Both) {
                     Ok(r) => ik_runs.extend(r.into_iter().map(|mut f| {
                         warn(&mut notes, &format!("{within_s}: {}", f.trial), &f.warnings);
-                        f.motion = format!("{} ({})", f.motion, s.name);
+                        f.motion = format!("{} ({label})", f.motion);
                         f
                     })),
                     Err(e) => notes.push(format!("ik skipped: {e}")),
@@ -736,14 +797,19 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
     }
     lap("within", &mut stage_s);
 
-    // 3. cross-session: the first session trains, each other one tests
+    // 3. cross-session, per subject: its first session trains, each other one tests
     let mut cross = Vec::new();
     let mut remedies: Vec<(OffsetRemedy, Vec<AdlRow>)> =
         OffsetRemedy::ALL.iter().map(|r| (*r, Vec::new())).collect();
-    if sessions.len() < 2 {
-        notes.push("cross-session: skipped (one session)".into());
-    } else {
-        let a = &sessions[0];
+    for subject in &subjects {
+        let own: Vec<&Session> = sessions.iter().filter(|s| &s.subject == subject).collect();
+        let [a, others @ ..] = own.as_slice() else {
+            continue;
+        };
+        if others.is_empty() {
+            notes.push(format!("cross-session {subject}: skipped (one session)"));
+            continue;
+        }
         let train_trials = a.with_remedy(cfg.remedy);
         let names: Vec<String> = train_trials
             .iter()
@@ -752,21 +818,22 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
         let out = train(&train_trials, &names, &cfg.train, progress)?;
         warn(
             &mut notes,
-            &format!("cross {}", a.name),
+            &format!("cross {}", a.label()),
             &out.model.doc.warnings,
         );
         let params: MlsSvrParams = out.params;
         super::io::write_bytes(
-            &cfg.out_dir.join(format!("cross_{}.model.json", a.name)),
+            &cfg.out_dir
+                .join(format!("cross_{}.model.json", file_part(&a.label()))),
             out.model.to_json().as_bytes(),
         )?;
-        for b in &sessions[1..] {
-            let proto = format!("cross {}→{}", a.name, b.name);
+        for b in others {
+            let proto = format!("cross {subject} {}→{}", a.name, b.name);
             let frames = predict_all(&out.model, &b.with_remedy(cfg.remedy))?;
             for f in &frames {
                 warn(&mut notes, &format!("{proto}: {}", f.trial), &f.warnings);
             }
-            cross.extend(rows_by_motion(&proto, &frames));
+            cross.extend(rows_by_motion(&proto, subject, &frames));
             report_predictions.extend(frames);
             // each remedy with the hyper-parameters chosen above, all motions pooled
             for (r, rows) in &mut remedies {
@@ -778,7 +845,7 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
                 let m = train(&tt, &names, &fixed, progress)?;
                 warn(
                     &mut notes,
-                    &format!("cross {}, offsets {}", a.name, r.name()),
+                    &format!("cross {}, offsets {}", a.label(), r.name()),
                     &m.model.doc.warnings,
                 );
                 let mut frames = predict_all(&m.model, &b.with_remedy(*r))?;
@@ -787,19 +854,65 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
                 }
                 rows.extend(rows_by_motion(
                     &format!("{proto}, offsets {}", r.name()),
+                    subject,
                     &frames,
                 ));
             }
         }
     }
+    if cross.is_empty() {
+        notes.push("cross-session: skipped (no subject has two sessions)".into());
+    }
     lap("cross", &mut stage_s);
+
+    // 3b. leave-one-subject-out: every other subject's sessions train, this one's test
+    let mut loso = Vec::new();
+    if subjects.len() >= 2 {
+        for subject in &subjects {
+            let (test_s, train_s): (Vec<&Session>, Vec<&Session>) =
+                sessions.iter().partition(|s| &s.subject == subject);
+            let train_trials: Vec<AnglesTrial> = train_s
+                .iter()
+                .flat_map(|s| s.with_remedy(cfg.remedy))
+                .collect();
+            let names: Vec<String> = train_trials
+                .iter()
+                .map(|t| t.path.display().to_string())
+                .collect();
+            let proto = format!(
+                "leave-one-subject-out: {} → {subject}",
+                train_s
+                    .iter()
+                    .map(|s| s.label())
+                    .collect::<Vec<_>>()
+                    .join(" + ")
+            );
+            let out = train(&train_trials, &names, &cfg.train, progress)?;
+            warn(&mut notes, &proto, &out.model.doc.warnings);
+            super::io::write_bytes(
+                &cfg.out_dir
+                    .join(format!("loso_{}.model.json", file_part(subject))),
+                out.model.to_json().as_bytes(),
+            )?;
+            let test: Vec<AnglesTrial> = test_s
+                .iter()
+                .flat_map(|s| s.with_remedy(cfg.remedy))
+                .collect();
+            let frames = predict_all(&out.model, &test)?;
+            for f in &frames {
+                warn(&mut notes, &format!("{proto}: {}", f.trial), &f.warnings);
+            }
+            loso.extend(rows_by_motion(&proto, subject, &frames));
+        }
+    }
+    lap("leave-one-subject-out", &mut stage_s);
 
     // 4. offsets
     let mut offsets = Vec::new();
     for s in &sessions {
         match session_offsets(s, &roles, side) {
             Ok(o) => offsets.push(o),
-            Err(e) => notes.push(format!("offset analysis {}: {e}", s.name)),
+            Err(e) => notes.push(format!("offset analysis {}: {e}", s.label())),
         }
     }
     lap("offsets", &mut stage_s);
@@ -819,6 +932,15 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
         ),
         &cross,
     ));
+    if !loso.is_empty() {
+        tables.push(score_table(
+            &format!(
+                "Leave-one-subject-out: every other subject's sessions train, the subject's own sessions test, offsets: {}",
+                cfg.remedy.describe()
+            ),
+            &loso,
+        ));
+    }
     let all_remedies: Vec<AdlRow> = remedies.iter().flat_map(|(_, r)| r.clone()).collect();
     if !all_remedies.is_empty() {
         tables.push(score_table(
@@ -856,6 +978,7 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
         sessions,
         within,
         cross,
+        loso,
         remedies,
         offsets,
         tables,
