@@ -179,17 +179,30 @@ fn mid(a: V, b: V) -> V {
 #[test]
 fn one_real_trial_matches_an_independent_computation() {
     let Some(d) = data() else { return };
+    matches_an_independent_computation(&d, "F0/F0_tete_05.c3d");
+}
+
+/// The same check on a trial of the second subject (labels with the `Martin:` prefix, the
+/// Kinova robot's markers beside the anatomical ones).
+#[test]
+fn a_second_subject_trial_matches_an_independent_computation() {
+    matches_an_independent_computation(
+        &both_subjects().join("bioptim_exo_martin"),
+        "f3/kinova_martin_tete_f3_1.c3d",
+    );
+}
+
+/// `freexo angles` on every trial under `d`, then the angles of the trial `file` (relative to
+/// `d`) recomputed here from its markers, the session's GH pivot centre and Oc: ≤ 1e-9 rad.
+fn matches_an_independent_computation(d: &Path, file: &str) {
     let out = tempfile::tempdir().unwrap();
-    let tables = angles(&d, out.path());
-    let t = tables
-        .iter()
-        .find(|t| t.meta.trial == "F0_tete_05")
-        .unwrap();
+    let tables = angles(d, out.path());
+    let trial = Path::new(file).file_stem().unwrap().to_str().unwrap();
+    let t = tables.iter().find(|t| t.meta.trial == trial).unwrap();
     let pivot = t.meta.gh_pivot.as_ref().unwrap();
     let c = pivot.centre_local_m;
     let oc = t.meta.oc.oc_m;
-    let rec = freexo_pipeline::sniff::read_with(&d.join("F0/F0_tete_05.c3d"), &Default::default())
-        .unwrap();
+    let rec = freexo_pipeline::sniff::read_with(&d.join(file), &Default::default()).unwrap();
     let idx = |l: &str| rec.labels.iter().position(|x| x == l).unwrap();
     let (ij, px, c7, t10) = (idx("MAN"), idx("XYP"), idx("C7"), idx("T10"));
     let (aa, ts, ai) = (idx("SCAP_AA"), idx("SCAP_BACK"), idx("SCAP_IA"));
@@ -263,7 +276,7 @@ fn one_real_trial_matches_an_independent_computation() {
         }
         checked += 1;
     }
-    println!("{checked} frames checked, worst |Δ| {worst:.2e} rad");
+    println!("{file}: {checked} frames checked, worst |Δ| {worst:.2e} rad");
     assert!(checked > 200, "{checked} frames");
 }
 
