@@ -432,6 +432,18 @@ pub fn session_gh_pivot(trials: &[&TrialPoints]) -> Result<GhPivot> {
 /// (dimensionless, see [`freexo_core::human::direction_coverage`]).
 pub const GH_PIVOT_MIN_COVERAGE: f64 = 0.05;
 
+/// The plausible radius of a [`GhPivot`] fit about the elbow centre, metres. The radius is the
+/// humerus length, GH to the elbow centre. de Leva (1996, J Biomech 29:1223–1230) gives an
+/// upper-arm mean of 0.282 m (men) and 0.275 m (women). Measured here: 0.238–0.282 m in the
+/// four clean sessions of both bioptim_exo subjects. A pooled fit that mixed disagreeing takes
+/// gave 0.174 m. Outside this range the session carries a warning.
+pub const GH_PIVOT_RADIUS_RANGE_M: (f64, f64) = (0.20, 0.40);
+
+/// The largest plausible RMS residual of a [`GhPivot`] fit, metres. Clean sessions of both
+/// subjects: 2.6–5.4 mm; the mixed pooled fit: 16.8 mm. 10 mm is about twice the worst clean
+/// value. Above it the session carries a warning.
+pub const GH_PIVOT_MAX_RMS_M: f64 = 0.010;
+
 /// Settings of the angles stage.
 #[derive(Debug, Clone)]
 pub struct AnglesOptions {
@@ -1479,6 +1491,20 @@ pub fn compute(inputs: &[(PathBuf, Recording)], opts: &AnglesOptions) -> Vec<Res
                                     min: GH_PIVOT_MIN_COVERAGE,
                                 },
                             );
+                        }
+                        if let Some(p) = pivot.as_ref() {
+                            let (lo, hi) = GH_PIVOT_RADIUS_RANGE_M;
+                            let r = p.fit.radius_m;
+                            let rms = p.fit.rms_residual_m;
+                            if !(lo..=hi).contains(&r) || !(rms <= GH_PIVOT_MAX_RMS_M) {
+                                warnings::push(
+                                    &mut table.meta.warnings,
+                                    Warning::GhPivotImplausible {
+                                        radius_m: r,
+                                        rms_m: rms,
+                                    },
+                                );
+                            }
                         }
                         table.meta.gh_pivot = pivot.clone();
                     }

@@ -51,6 +51,15 @@ pub enum Warning {
         /// The threshold ([`crate::angles::GH_PIVOT_MIN_COVERAGE`]).
         min: f64,
     },
+    /// The session's GH pivot fit fails a plausibility gate: its radius (the humerus length)
+    /// outside [`crate::angles::GH_PIVOT_RADIUS_RANGE_M`], or its RMS residual above
+    /// [`crate::angles::GH_PIVOT_MAX_RMS_M`] (e.g. takes pooled that disagree).
+    GhPivotImplausible {
+        /// The fit's radius, m.
+        radius_m: f64,
+        /// The fit's RMS residual, m.
+        rms_m: f64,
+    },
     /// GH from the acromion-offset regression (Rab et al. 2002): an estimate from the
     /// acromion marker, not a measured or fitted centre.
     GhAcromion,
@@ -249,6 +258,18 @@ impl fmt::Display for Warning {
                 f,
                 "GH: pivot fit coverage {coverage:.3} < {min} (the elbow samples span a thin arc): GH poorly determined along the arc's normal; pool a range-of-motion trial into the session"
             ),
+            Self::GhPivotImplausible { radius_m, rms_m } => {
+                let (lo, hi) = crate::angles::GH_PIVOT_RADIUS_RANGE_M;
+                write!(
+                    f,
+                    "GH: pivot fit implausible (radius {:.0} mm, humerus length {:.0}–{:.0} mm; RMS {:.1} mm, at most {:.0} mm): the session's takes may disagree or a marker moved; GH is used as fitted",
+                    radius_m * 1e3,
+                    lo * 1e3,
+                    hi * 1e3,
+                    rms_m * 1e3,
+                    crate::angles::GH_PIVOT_MAX_RMS_M * 1e3
+                )
+            }
             Self::GhAcromion => f.write_str(
                 "GH: acromion-offset regression (Rab et al. 2002; no GH marker or scapula markers): an estimate, not a fitted centre",
             ),

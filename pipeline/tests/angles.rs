@@ -468,6 +468,38 @@ fn every_angles_warning_reaches_the_file_the_report_and_the_summary() {
         }
         write_c3d(&r, &data.join("no_wrist").join(name));
     }
+    // The plausibility gates, made to fail on a whole session (whose fits pass every other
+    // rule). GH pivot: GH hidden, and in one trial the elbow markers moved 20 % further from
+    // GH (a humerus ≈ 55 mm longer, as if a marker moved between takes): the pooled fit's
+    // RMS residual is far above the clean fits'. Oc: the SC marker moved 0.1 m forward in
+    // every trial, so the fitted Oc lies 0.1 m from it.
+    let session1: Vec<&freexo_pipeline::synth::SynthTrial> =
+        trials.iter().filter(|t| t.session == "session1").collect();
+    for (k, t) in session1.iter().enumerate() {
+        let mut r = t.recording.clone();
+        if k == 0 {
+            let n_markers = r.n_markers();
+            let idx = |l: &str| r.labels.iter().position(|x| x == l).unwrap();
+            let (gh, el, em) = (idx("GH"), idx("EL"), idx("EM"));
+            for f in 0..r.n_frames {
+                let g = r.positions_m[f * n_markers + gh];
+                for m in [el, em] {
+                    let p = &mut r.positions_m[f * n_markers + m];
+                    *p = std::array::from_fn(|a| g[a] + 1.2 * (p[a] - g[a]));
+                }
+            }
+        }
+        hide(&mut r, &["GH"]);
+        let name = format!("{}.c3d", r.trial.as_deref().unwrap());
+        write_c3d(&r, &data.join("gh_pivot_implausible").join(&name));
+        let mut r = t.recording.clone();
+        let sc = r.labels.iter().position(|l| l == "SC").unwrap();
+        let n_markers = r.n_markers();
+        for f in 0..r.n_frames {
+            r.positions_m[f * n_markers + sc][0] += 0.1;
+        }
+        write_c3d(&r, &data.join("oc_far_from_sc").join(name));
+    }
     // Gaps, filled with --fill-gaps (noisy default sessions have gaps).
     for name in ["calibration", "touch_head"] {
         let r = pick(&noisy, "session1", name);
@@ -541,6 +573,13 @@ fn every_angles_warning_reaches_the_file_the_report_and_the_summary() {
             && w.ends_with("and no SC marker: the kinematic model's default Oc used")
     });
     check("thorax_pivot", &|w| w == Warning::GhThoraxPivot.to_string());
+    check("gh_pivot_implausible", &|w| {
+        w.starts_with("GH: pivot fit implausible (radius ") && w.contains("; RMS ")
+    });
+    check("oc_far_from_sc", &|w| {
+        w.starts_with("Oc: sphere fit rejected (|Oc − SC| 0.1")
+            && w.ends_with(" m > 0.04 m), SC used")
+    });
     check("acromion", &|w| w == Warning::GhAcromion.to_string());
     check("acromion", &|w| {
         w == Warning::BiacromialDefault {

@@ -18,6 +18,13 @@ pub struct OcOptions {
     pub radius_range_m: (f64, f64),
     /// Fewest GH samples for a fit. Default 30.
     pub min_points: usize,
+    /// Largest accepted median distance between the fit's centre and the SC marker, metres
+    /// (when SC exists). Default 0.04 m. `Oc` models the sternoclavicular joint, whose centre
+    /// lies under the SC skin marker. Measured here: 1.1–1.8 mm in all four sessions of
+    /// both bioptim_exo subjects, 1–20 mm in every other session measured. A pooled fit
+    /// that mixed disagreeing takes was 100.7 mm off. 0.04 m is twice the largest clean
+    /// value.
+    pub max_sc_distance_m: f64,
 }
 
 impl Default for OcOptions {
@@ -26,6 +33,7 @@ impl Default for OcOptions {
             min_coverage: 0.01,
             radius_range_m: (0.05, 0.35),
             min_points: 30,
+            max_sc_distance_m: 0.04,
         }
     }
 }
@@ -94,7 +102,8 @@ pub fn median(values: &[f64]) -> f64 {
 /// optional SC samples (thorax frame) and an optional explicit value.
 ///
 /// Order: `explicit` when given; otherwise the sphere fit, accepted when it has ≥
-/// `min_points` samples, coverage ≥ `min_coverage` and a radius in `radius_range_m`; a
+/// `min_points` samples, coverage ≥ `min_coverage`, a radius in `radius_range_m` and (with SC)
+/// a centre within `max_sc_distance_m` of SC (median over the SC samples); a
 /// rejected (or failed) fit falls back to mean(SC) when SC samples exist, is kept as
 /// [`OcSource::SphereFitUnchecked`] when it succeeded without SC, and is an error otherwise.
 pub fn estimate_oc(
@@ -161,6 +170,14 @@ pub fn estimate_oc(
         let (lo, hi) = opts.radius_range_m;
         if !(f.radius_m >= lo && f.radius_m <= hi) {
             warnings.push(format!("radius {:.4} m outside {lo}–{hi} m", f.radius_m));
+        }
+        if let Some(d) = sc_dist(f.centre())
+            && !(d <= opts.max_sc_distance_m)
+        {
+            warnings.push(format!(
+                "|Oc − SC| {:.4} m > {} m",
+                d, opts.max_sc_distance_m
+            ));
         }
     }
     match (fit, sc) {
@@ -238,6 +255,23 @@ mod tests {
         assert!(!e.warnings.is_empty());
         let e = estimate_oc(&gh, None, None, &OcOptions::default()).unwrap();
         assert_eq!(e.source, OcSource::SphereFitUnchecked);
+    }
+
+    /// A fit made to fail the anatomy gate: exact, covering, a plausible radius, but its
+    /// centre 0.1 m from the SC marker (as a pooled fit of disagreeing takes was): rejected,
+    /// SC used, and the reason names the distance.
+    #[test]
+    fn a_centre_far_from_sc_is_rejected() {
+        let oc = Vector3::new(-0.005, -0.005, 0.03);
+        let gh = girdle_samples(oc, 0.165, 0.4, 400);
+        let sc: Vec<_> = (0..10).map(|_| oc + Vector3::new(0.1, 0.0, 0.0)).collect();
+        let e = estimate_oc(&gh, Some(&sc), None, &OcOptions::default()).unwrap();
+        assert_eq!(e.source, OcSource::ScFallback);
+        assert_eq!(e.warnings, vec!["|Oc − SC| 0.1000 m > 0.04 m".to_string()]);
+        // 0.03 m passes.
+        let sc: Vec<_> = (0..10).map(|_| oc + Vector3::new(0.03, 0.0, 0.0)).collect();
+        let e = estimate_oc(&gh, Some(&sc), None, &OcOptions::default()).unwrap();
+        assert_eq!(e.source, OcSource::SphereFit, "{:?}", e.warnings);
     }
 
     #[test]
