@@ -1496,7 +1496,7 @@ pub fn compute(inputs: &[(PathBuf, Recording)], opts: &AnglesOptions) -> Vec<Res
                             let (lo, hi) = GH_PIVOT_RADIUS_RANGE_M;
                             let r = p.fit.radius_m;
                             let rms = p.fit.rms_residual_m;
-                            if !(lo..=hi).contains(&r) || !(rms <= GH_PIVOT_MAX_RMS_M) {
+                            if !(lo..=hi).contains(&r) || rms.is_nan() || rms > GH_PIVOT_MAX_RMS_M {
                                 warnings::push(
                                     &mut table.meta.warnings,
                                     Warning::GhPivotImplausible {

@@ -172,7 +172,7 @@ pub fn estimate_oc(
             warnings.push(format!("radius {:.4} m outside {lo}–{hi} m", f.radius_m));
         }
         if let Some(d) = sc_dist(f.centre())
-            && !(d <= opts.max_sc_distance_m)
+            && (d.is_nan() || d > opts.max_sc_distance_m)
         {
             warnings.push(format!(
                 "|Oc − SC| {:.4} m > {} m",
