@@ -278,7 +278,7 @@ def test_warnings_reach_python(tmp_path):
     # angles: one ADL trial alone is a session of its own: its Oc fit covers too small a patch
     # of the sphere, is rejected, and SC is used. The CLI's file carries the same list.
     src = SESSION2 / "session2_touch_head.c3d"
-    pattern = r"session2_touch_head\.c3d: Oc: sphere fit rejected \(coverage 0\.\d{4} < 0\.0100\), SC used"
+    pattern = r"session2_touch_head\.c3d: Oc: sphere fit rejected \(coverage 0\.\d{4} < 0\.0100[^)]*\), SC used"
     with pytest.warns(freexo.FreexoWarning, match=pattern) as rec:
         (alone,) = freexo.angles([src])
     meta = json.loads(alone.schema.metadata[b"freexo.warnings"])
