@@ -609,20 +609,6 @@ fn predict_all(
         .collect()
 }
 
-/// `label` as part of a file name (`/` and other separators as `_`).
-fn file_part(label: &str) -> String {
-    label
-        .chars()
-        .map(|c| {
-            if c.is_alphanumeric() || "-_.".contains(c) {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
-}
-
 /// Appends each of `warnings` to `notes` as `warning: {context}: {w}`, once (a fallback or
 /// degraded method of any stage is shown, never silent: docs/angles.md#warnings).
 fn warn(notes: &mut Vec<String>, context: &str, warnings: &[String]) {
@@ -772,9 +758,10 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
         let out = train(&rest, &names, &tc, progress)?;
         let within_s = format!("within {label}");
         warn(&mut notes, &within_s, &out.model.doc.warnings);
-        let model_path = cfg
-            .out_dir
-            .join(format!("within_{}.model.json", file_part(&label)));
+        let model_path = cfg.out_dir.join(format!(
+            "within_{}.model.json",
+            super::io::file_safe(&label)
+        ));
         super::io::write_bytes(&model_path, out.model.to_json().as_bytes())?;
         let frames = predict_all(&out.model, &test)?;
         for f in &frames {
@@ -823,8 +810,10 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
         );
         let params: MlsSvrParams = out.params;
         super::io::write_bytes(
-            &cfg.out_dir
-                .join(format!("cross_{}.model.json", file_part(&a.label()))),
+            &cfg.out_dir.join(format!(
+                "cross_{}.model.json",
+                super::io::file_safe(&a.label())
+            )),
             out.model.to_json().as_bytes(),
         )?;
         for b in others {
@@ -891,7 +880,7 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
             warn(&mut notes, &proto, &out.model.doc.warnings);
             super::io::write_bytes(
                 &cfg.out_dir
-                    .join(format!("loso_{}.model.json", file_part(subject))),
+                    .join(format!("loso_{}.model.json", super::io::file_safe(subject))),
                 out.model.to_json().as_bytes(),
             )?;
             let test: Vec<AnglesTrial> = test_s
