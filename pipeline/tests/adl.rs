@@ -19,6 +19,23 @@ use std::path::{Path, PathBuf};
 /// (`dents` in bioptim_exo, `dent` in bioptim_exo_martin).
 const MAP: &str = "boire=reach_to_mouth,manger=eat,tete=touch_head,dessiner=clean_table,dents=brush_teeth,dent=brush_teeth,aisselle=wash_armpit";
 
+/// Every role the s2m_shoulder preset must resolve on the ADL files.
+const PRESET_ROLES: [Role; 13] = [
+    Role::IJ,
+    Role::PX,
+    Role::C7,
+    Role::T8,
+    Role::SC,
+    Role::AC,
+    Role::AA,
+    Role::TS,
+    Role::AI,
+    Role::EL,
+    Role::EM,
+    Role::RS,
+    Role::US,
+];
+
 fn data() -> Option<PathBuf> {
     let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../datasets/adl/bioptim_exo");
     assert!(
@@ -82,21 +99,7 @@ fn s2m_preset_resolves_every_role_on_the_real_files() {
         assert_eq!(r.label("T8"), Some("T10"), "T10 stands in for T8");
         assert_eq!(r.label("TS"), Some("SCAP_BACK"));
         let roles = MarkerRoles::from_preset(&preset, Side::Right);
-        for role in [
-            Role::IJ,
-            Role::PX,
-            Role::C7,
-            Role::T8,
-            Role::SC,
-            Role::AC,
-            Role::AA,
-            Role::TS,
-            Role::AI,
-            Role::EL,
-            Role::EM,
-            Role::RS,
-            Role::US,
-        ] {
+        for role in PRESET_ROLES {
             assert!(
                 roles.find(&rec, role).is_some(),
                 "{}: {role:?}",
@@ -394,21 +397,7 @@ fn s2m_preset_resolves_every_role_on_the_second_subject_and_ignores_the_robot() 
         let roles = MarkerRoles::from_preset(&preset, Side::Right);
         let robot = |l: &str| l.contains("link") || l.contains("_end") || l.starts_with("Table");
         robot_seen += rec.labels.iter().filter(|l| robot(l)).count();
-        for role in [
-            Role::IJ,
-            Role::PX,
-            Role::C7,
-            Role::T8,
-            Role::SC,
-            Role::AC,
-            Role::AA,
-            Role::TS,
-            Role::AI,
-            Role::EL,
-            Role::EM,
-            Role::RS,
-            Role::US,
-        ] {
+        for role in PRESET_ROLES {
             let i = roles
                 .find(&rec, role)
                 .unwrap_or_else(|| panic!("{}: {role:?}", f.display()));
