@@ -287,25 +287,7 @@ fn matches_an_independent_computation(d: &Path, file: &str) {
 fn real_data_demo_runs() {
     let Some(d) = data() else { return };
     let out = tempfile::tempdir().unwrap();
-    let cfg = AdlConfig {
-        data: d.clone(),
-        out_dir: out.path().to_path_buf(),
-        preset: Preset::builtin(S2M_SHOULDER).unwrap(),
-        motion_map: Some(MotionMap::parse_inline(MAP).unwrap()),
-        remedy: OffsetRemedy::Rest,
-        test_motion: "touch_head".into(),
-        train: TrainConfig {
-            grid: quick_grid(),
-            max_samples: Some(300),
-            ..TrainConfig::default()
-        },
-        kinematic_model: None,
-        ik: true,
-    };
-    let res = run_adl(&cfg, &|_, _| {}).unwrap();
-    for t in &res.tables {
-        println!("{}", t.to_text());
-    }
+    let res = quick_demo(d.clone(), out.path(), true);
     assert_eq!(res.sessions.len(), 2);
     // within: both sessions, both models, on touch head
     assert_eq!(res.within.len(), 4);
@@ -371,6 +353,31 @@ fn real_data_demo_runs() {
     }
 }
 
+/// `freexo demo --data data` (the real-data path) with the reduced grid and at most 300
+/// samples, outputs in `out`; prints the tables.
+fn quick_demo(data: PathBuf, out: &Path, ik: bool) -> freexo_pipeline::experiment::adl::AdlOutput {
+    let cfg = AdlConfig {
+        data,
+        out_dir: out.to_path_buf(),
+        preset: Preset::builtin(S2M_SHOULDER).unwrap(),
+        motion_map: Some(MotionMap::parse_inline(MAP).unwrap()),
+        remedy: OffsetRemedy::Rest,
+        test_motion: "touch_head".into(),
+        train: TrainConfig {
+            grid: quick_grid(),
+            max_samples: Some(300),
+            ..TrainConfig::default()
+        },
+        kinematic_model: None,
+        ik,
+    };
+    let res = run_adl(&cfg, &|_, _| {}).unwrap();
+    for t in &res.tables {
+        println!("{}", t.to_text());
+    }
+    res
+}
+
 /// Both subjects' folders (`datasets/adl`: bioptim_exo and bioptim_exo_martin).
 fn both_subjects() -> PathBuf {
     data().unwrap().parent().unwrap().to_path_buf()
@@ -419,25 +426,7 @@ fn s2m_preset_resolves_every_role_on_the_second_subject_and_ignores_the_robot() 
 #[test]
 fn two_subject_demo_runs_every_protocol() {
     let out = tempfile::tempdir().unwrap();
-    let cfg = AdlConfig {
-        data: both_subjects(),
-        out_dir: out.path().to_path_buf(),
-        preset: Preset::builtin(S2M_SHOULDER).unwrap(),
-        motion_map: Some(MotionMap::parse_inline(MAP).unwrap()),
-        remedy: OffsetRemedy::Rest,
-        test_motion: "touch_head".into(),
-        train: TrainConfig {
-            grid: quick_grid(),
-            max_samples: Some(300),
-            ..TrainConfig::default()
-        },
-        kinematic_model: None,
-        ik: false,
-    };
-    let res = run_adl(&cfg, &|_, _| {}).unwrap();
-    for t in &res.tables {
-        println!("{}", t.to_text());
-    }
+    let res = quick_demo(both_subjects(), out.path(), false);
     let labels: Vec<String> = res.sessions.iter().map(|s| s.label()).collect();
     assert_eq!(labels, ["Martin/f3", "Martin/f6", "SLT_RD/F0", "SLT_RD/F3"]);
     assert!(

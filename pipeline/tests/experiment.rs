@@ -153,6 +153,18 @@ fn train_fixed(model: &Path, inputs: &[impl AsRef<Path>]) -> Output {
     train(model, &options, inputs)
 }
 
+/// In `dir`: the dataset, a model trained on session 1's clean table and reach to mouth
+/// ([`train_fixed`]; φpo up to ≈ 1.1 rad), and a session-2 touch-head trial of `frames`
+/// frames that leaves the model's box (φpo up to ≈ 1.3 rad). Returns (model, trial) paths.
+fn model_and_touch_head(dir: &Path, frames: usize) -> (PathBuf, PathBuf) {
+    let (s1, _) = dataset(dir);
+    let model = dir.join("model.json");
+    assert_ok(&train_fixed(&model, &[&s1[0], &s1[1]]));
+    let trial = dir.join("s2_touch_head.angles.parquet");
+    write_angles(&trial, 3, 1, None, frames);
+    (model, trial)
+}
+
 /// Asserts that the command succeeded, showing its stderr when not.
 fn assert_ok(out: &Output) {
     assert!(
@@ -378,12 +390,7 @@ fn demo_completes_on_a_reduced_dataset() {
 #[test]
 fn ik_ctppg_tracks_the_girdle_targets_and_jik_does_not() {
     let dir = tempfile::tempdir().unwrap();
-    let (s1, _) = dataset(dir.path());
-    let model = dir.path().join("model.json");
-    assert_ok(&train_fixed(&model, &[&s1[0], &s1[1]]));
-    // A short trial keeps the debug-build test fast.
-    let trial = dir.path().join("s2_touch_head.angles.parquet");
-    write_angles(&trial, 3, 1, None, 240);
+    let (model, trial) = model_and_touch_head(dir.path(), 240);
     let ik_dir = dir.path().join("ik");
     let out = freexo(&["ik", "--model", s(&model), "-o", s(&ik_dir), s(&trial)]);
     let text = String::from_utf8_lossy(&out.stdout);
@@ -570,12 +577,7 @@ fn ik_warnings_reach_the_file_the_summary_and_the_cli() {
     use freexo_pipeline::experiment::ik_run::{SolverChoice, run_trial};
     use freexo_pipeline::experiment::model_file::GirdleModel;
     let dir = tempfile::tempdir().unwrap();
-    let (s1, _) = dataset(dir.path());
-    let model = dir.path().join("model.json");
-    // clean_table and reach_to_mouth only: φpo up to ≈ 1.1 rad; touch head reaches ≈ 1.3.
-    assert_ok(&train_fixed(&model, &[&s1[0], &s1[1]]));
-    let trial_path = dir.path().join("s2_touch_head.angles.parquet");
-    write_angles(&trial_path, 3, 1, None, 240);
+    let (model, trial_path) = model_and_touch_head(dir.path(), 240);
     let gm = GirdleModel::read(&model).unwrap();
     // A θ4 upper limit inside the trial's θb4 range (0.2 … 0.8 rad).
     let mut spec = freexo_core::KinematicModel::free_default().spec().clone();
@@ -703,11 +705,7 @@ fn ik_failures_are_warned() {
     use freexo_pipeline::experiment::ik_run::{SolverChoice, run_trial};
     use freexo_pipeline::experiment::model_file::GirdleModel;
     let dir = tempfile::tempdir().unwrap();
-    let (s1, _) = dataset(dir.path());
-    let model = dir.path().join("model.json");
-    assert_ok(&train_fixed(&model, &[&s1[0], &s1[1]]));
-    let trial_path = dir.path().join("s2_touch_head.angles.parquet");
-    write_angles(&trial_path, 3, 1, None, 120);
+    let (model, trial_path) = model_and_touch_head(dir.path(), 120);
     let kin = freexo_core::KinematicModel::free_default();
     // Humerus angles gone on frames 40..45 (θb kept: the wrist target stays).
     let mut trial = AnglesTrial::read(&trial_path).unwrap();
@@ -760,12 +758,7 @@ fn evaluate_warns_about_extrapolation() {
     use freexo_pipeline::experiment::frames::{EvaluateSummary, PredictionFrames};
     use freexo_pipeline::experiment::model_file::GirdleModel;
     let dir = tempfile::tempdir().unwrap();
-    let (s1, _) = dataset(dir.path());
-    let model = dir.path().join("model.json");
-    // clean_table and reach_to_mouth only: φpo up to ≈ 1.1 rad; touch head reaches ≈ 1.3.
-    assert_ok(&train_fixed(&model, &[&s1[0], &s1[1]]));
-    let trial_path = dir.path().join("s2_touch_head.angles.parquet");
-    write_angles(&trial_path, 3, 1, None, 240);
+    let (model, trial_path) = model_and_touch_head(dir.path(), 240);
     let gm = GirdleModel::read(&model).unwrap();
     let (lo, hi) = freexo_core::mlssvr::surrogate::support_box(&gm.mlssvr).unwrap();
     let trial = AnglesTrial::read(&trial_path).unwrap();
@@ -808,13 +801,14 @@ fn evaluate_warns_about_extrapolation() {
     assert!(pred.warnings[0].ends_with(&tail), "{:?}", pred.warnings);
     // A training trial: its frames outside the box (the 300 support vectors of 1200 samples
     // need not reach its extremes) counted the same way, or no warning at all.
-    let train_trial = AnglesTrial::read(&s1[0]).unwrap();
+    let s1_first = dir.path().join(format!("s1_{}.angles.parquet", MOTIONS[0]));
+    let train_trial = AnglesTrial::read(&s1_first).unwrap();
     let n_out = train_trial
         .humerus
         .iter()
         .filter(|x| (0..2).any(|a| x[a] < lo[a] || x[a] > hi[a]))
         .count();
-    let again = freexo(&["evaluate", "--model", s(&model), s(&s1[0])]);
+    let again = freexo(&["evaluate", "--model", s(&model), s(&s1_first)]);
     assert_ok(&again);
     let stderr = String::from_utf8_lossy(&again.stderr);
     let want = format!("in {n_out} of {} frames: both", train_trial.humerus.len());
