@@ -20,10 +20,10 @@ pub struct OcOptions {
     pub min_points: usize,
     /// Largest accepted median distance between the fit's centre and the SC marker, metres
     /// (when SC exists). Default 0.04 m. `Oc` models the sternoclavicular joint, whose centre
-    /// lies under the SC skin marker. Measured here: 1.1–1.8 mm in all four sessions of
-    /// both bioptim_exo subjects, 1–20 mm in every other session measured. A pooled fit
-    /// that mixed disagreeing takes was 100.7 mm off. 0.04 m is twice the largest clean
-    /// value.
+    /// lies under the SC skin marker. Issue 31 measured |Oc − SC| of 1–20 mm in the clean
+    /// sessions of both bioptim_exo subjects, and 100.7 mm for a pooled fit of takes that
+    /// disagree; the synthetic demo sessions' fits lie 22–24 mm from SC. 0.04 m is twice the
+    /// largest clean value.
     pub max_sc_distance_m: f64,
 }
 
