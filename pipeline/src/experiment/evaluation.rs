@@ -29,6 +29,40 @@ pub fn filtfilt_runs(filter: &Butterworth, x: &[f64]) -> Vec<f64> {
     out
 }
 
+/// The frames of `humerus` ([φpo, φaz], rad) outside the model's training box (the MLS-SVR's
+/// support vectors' box, [`freexo_core::controller::RhythmExtension::contains`]).
+pub struct BoxExit {
+    /// Frames outside the box.
+    pub frames: usize,
+    /// Frames with finite humerus angles.
+    pub total: usize,
+    /// The box's lower corner [φpo, φaz], rad.
+    pub lo_rad: [f64; 2],
+    /// The box's upper corner [φpo, φaz], rad.
+    pub hi_rad: [f64; 2],
+}
+
+/// [`BoxExit`] of `humerus` for `model`, when at least one frame is outside (`None` when none
+/// is, or the model has no support box).
+pub fn outside_training_box(model: &GirdleModel, humerus: &[[f64; 2]]) -> Option<BoxExit> {
+    let (lo_rad, hi_rad) = freexo_core::mlssvr::surrogate::support_box(&model.mlssvr)?;
+    let training_box = freexo_core::controller::RhythmExtension {
+        lo_rad,
+        hi_rad,
+        pole_rad: [f64::NAN; 2],
+    };
+    let finite = humerus.iter().filter(|x| x.iter().all(|v| v.is_finite()));
+    let (total, frames) = finite.fold((0, 0), |(n, out), x| {
+        (n + 1, out + usize::from(!training_box.contains(*x)))
+    });
+    (frames > 0).then_some(BoxExit {
+        frames,
+        total,
+        lo_rad,
+        hi_rad,
+    })
+}
+
 /// Predicts one trial with both models; `filter_hz` (None = off) low-passes the predictions.
 pub fn predict_trial(
     model: &GirdleModel,
@@ -57,26 +91,16 @@ pub fn predict_trial(
         poly_pr: col(&poly, 1),
         warnings: Vec::new(),
     };
-    if let Some((lo_rad, hi_rad)) = freexo_core::mlssvr::surrogate::support_box(&model.mlssvr) {
-        let finite = trial
-            .humerus
-            .iter()
-            .filter(|x| x.iter().all(|v| v.is_finite()));
-        let (total, frames) = finite.fold((0, 0), |(n, out), x| {
-            let inside = (0..2).all(|a| x[a] >= lo_rad[a] && x[a] <= hi_rad[a]);
-            (n + 1, out + usize::from(!inside))
-        });
-        if frames > 0 {
-            crate::warnings::push(
-                &mut p.warnings,
-                crate::warnings::Warning::EvalExtrapolation {
-                    frames,
-                    total,
-                    lo_rad,
-                    hi_rad,
-                },
-            );
-        }
+    if let Some(b) = outside_training_box(model, &trial.humerus) {
+        crate::warnings::push(
+            &mut p.warnings,
+            crate::warnings::Warning::EvalExtrapolation {
+                frames: b.frames,
+                total: b.total,
+                lo_rad: b.lo_rad,
+                hi_rad: b.hi_rad,
+            },
+        );
     }
     if let Some(hz) = filter_hz {
         let f = Butterworth::low_pass(model.doc.filter_order, hz, trial.rate_hz()).map_err(core)?;

@@ -468,31 +468,16 @@ pub fn run_trial(
         let home = kin.clamp_to_limits(&Joints::zeros());
         let mut data = Data::new(kin);
         let mut r = blank("jik");
-        if let Some((lo_rad, hi_rad)) = freexo_core::mlssvr::surrogate::support_box(&model.mlssvr) {
-            // The controller's box (only its box is used here: J-IK has no extension).
-            let training_box = freexo_core::controller::RhythmExtension {
-                lo_rad,
-                hi_rad,
-                pole_rad: [f64::NAN; 2],
-            };
-            let inside = |x: &&[f64; 2]| training_box.contains(**x);
-            let finite: Vec<&[f64; 2]> = trial
-                .humerus
-                .iter()
-                .filter(|x| x.iter().all(|v| v.is_finite()))
-                .collect();
-            let outside = finite.iter().filter(|x| !inside(x)).count();
-            if outside > 0 {
-                warnings::push(
-                    &mut r.warnings,
-                    Warning::IkExtrapolation {
-                        frames: outside,
-                        total: finite.len(),
-                        lo_rad,
-                        hi_rad,
-                    },
-                );
-            }
+        if let Some(b) = super::evaluation::outside_training_box(model, &trial.humerus) {
+            warnings::push(
+                &mut r.warnings,
+                Warning::IkExtrapolation {
+                    frames: b.frames,
+                    total: b.total,
+                    lo_rad: b.lo_rad,
+                    hi_rad: b.hi_rad,
+                },
+            );
         }
         let mut counts = SolveCounts::default();
         let mut q: Option<Joints> = None;
