@@ -1102,3 +1102,28 @@ fn truncated_and_foreign_files_say_what_rules_them_out_with_byte_offsets() {
     assert_eq!(n_bytes, 16, "{shown}");
     assert!(e.contains(&format!("{shown}\"…")), "{e}");
 }
+
+/// A warning quotes the file's bytes escaped and at most 16 of them (`error::shown_bytes`):
+/// c3d.org's SGI sample holds two truncated parameters whose names are binary.
+#[test]
+fn truncated_parameter_names_are_shown_escaped() {
+    let p = shared_real().join("c3d.org/sample02/sgi_real.c3d");
+    if !p.is_file() {
+        eprintln!("SKIP: {} not present", p.display());
+        return;
+    }
+    let rec = c3d::read(&p).unwrap();
+    let w: Vec<&String> = rec
+        .warnings
+        .iter()
+        .filter(|w| w.contains("is truncated; ignored"))
+        .collect();
+    assert_eq!(w.len(), 2, "{:?}", rec.warnings);
+    for w in w {
+        assert!(
+            w.chars()
+                .all(|c| (c.is_ascii() && !c.is_ascii_control()) || c == '…'),
+            "{w}"
+        );
+    }
+}

@@ -185,7 +185,8 @@ pub(crate) fn parse(
             match parse_param(proc_, bytes, body, end) {
                 Some(p) => pending.push((id as u8, name, p)),
                 None => warnings.push(format!(
-                    "parameter {name:?} (group {id}, at byte {name_at}) is truncated; ignored"
+                    "parameter {} (group {id}, at byte {name_at}) is truncated; ignored",
+                    crate::error::shown_bytes(&bytes[name_at..off_at])
                 )),
             }
         }
