@@ -381,6 +381,127 @@ pub struct GhPivot {
     pub fit: freexo_core::human::SphereFit,
     /// Trials pooled.
     pub trials: Vec<String>,
+    /// How each pooled take agrees with the pooled fit ([`take_agreement`]); empty for one take.
+    #[serde(default)]
+    pub takes: Vec<TakeAgreement>,
+}
+
+/// How one take (trial) pooled into a session's sphere fit (the GH pivot, or `Oc`) agrees with
+/// the fit of the whole session: the residual of its own samples about the pooled sphere, and
+/// about the sphere of the other takes, and the take fitted alone. Written to the angles
+/// metadata; [`TAKE_MAX_RMS_M`] gates the residual about the other takes' sphere.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TakeAgreement {
+    /// The take.
+    pub trial: String,
+    /// Its samples in the fit.
+    pub n_points: usize,
+    /// RMS geometric residual of its samples about the pooled sphere, m (`None` without
+    /// samples).
+    pub rms_about_pooled_m: Option<f64>,
+    /// RMS geometric residual of its samples about the sphere fitted to the *other* takes
+    /// (leave-one-take-out, without the takes already marked), m; `None` when that fit failed
+    /// or the take has no samples. A pooled fit can absorb a take that disagrees; the others'
+    /// fit cannot.
+    pub rms_about_others_m: Option<f64>,
+    /// Marked as disagreeing with the other takes ([`TAKE_MAX_RMS_M`], [`take_agreement`]).
+    #[serde(default)]
+    pub disagrees: bool,
+    /// The take fitted alone: |its centre − the pooled centre|, m (`None` when its own fit
+    /// failed). One take often covers a thin patch of the sphere, so this distance can be large
+    /// for a take that agrees: it is reported, not gated.
+    pub own_centre_offset_m: Option<f64>,
+    /// The coverage of the take's own fit.
+    pub own_coverage: Option<f64>,
+}
+
+/// Above this RMS residual about the sphere fitted to the other takes of a session
+/// ([`TakeAgreement::rms_about_others_m`]) a pooled take disagrees with them, metres. Measured on
+/// the real ADLs of both bioptim_exo subjects (four sessions and a calibration set, 3–6 takes
+/// each): 1.5–12.3 mm for the GH pivot; 15 mm is above every one of them. (Their `Oc` fits are
+/// all rejected for coverage, so `Oc` takes are not judged there.)
+/// A take whose elbow points sit 30 mm off in the scapula frame (a marker moved) gives far more
+/// (the test `a_take_with_a_moved_marker_is_named`).
+pub const TAKE_MAX_RMS_M: f64 = 0.015;
+
+/// Per take, its agreement with the pooled `fit` ([`TakeAgreement`]); `takes` are (trial,
+/// its samples in the fit's frame, metres). Empty for fewer than two takes.
+///
+/// The residual about the other takes' sphere is judged one take at a time: the worst take
+/// above [`TAKE_MAX_RMS_M`] is marked and left out of the others' fits, and the rest are judged
+/// again, so that one moved take does not make its neighbours look wrong. Of two takes that
+/// disagree, neither can be told right: both are marked.
+pub fn take_agreement(
+    fit: &freexo_core::human::SphereFit,
+    takes: &[(String, Vec<Vector3<f64>>)],
+) -> Vec<TakeAgreement> {
+    if takes.len() < 2 {
+        return vec![];
+    }
+    let finite = |v: f64| v.is_finite().then_some(v);
+    let about_others = |k: usize, active: &[usize]| -> f64 {
+        let others: Vec<Vector3<f64>> = active
+            .iter()
+            .filter(|&&j| j != k)
+            .flat_map(|&j| takes[j].1.iter().copied())
+            .collect();
+        freexo_core::human::fit_sphere(&others).map_or(f64::NAN, |o| o.rms_residual_of(&takes[k].1))
+    };
+    let mut loo = vec![f64::NAN; takes.len()];
+    let mut disagrees = vec![false; takes.len()];
+    let mut active: Vec<usize> = (0..takes.len()).collect();
+    loop {
+        for &k in &active {
+            loo[k] = about_others(k, &active);
+        }
+        let worst = active
+            .iter()
+            .copied()
+            .filter(|&k| loo[k] > TAKE_MAX_RMS_M)
+            .max_by(|&a, &b| loo[a].total_cmp(&loo[b]));
+        let Some(w) = worst else { break };
+        if active.len() == 2 {
+            active.iter().for_each(|&k| disagrees[k] = true);
+            break;
+        }
+        disagrees[w] = true;
+        active.retain(|&k| k != w);
+    }
+    takes
+        .iter()
+        .enumerate()
+        .map(|(k, (trial, pts))| {
+            let own = freexo_core::human::fit_sphere(pts).ok();
+            TakeAgreement {
+                trial: trial.clone(),
+                n_points: pts.len(),
+                rms_about_pooled_m: finite(fit.rms_residual_of(pts)),
+                rms_about_others_m: finite(loo[k]),
+                disagrees: disagrees[k],
+                own_centre_offset_m: own.as_ref().map(|o| (o.centre() - fit.centre()).norm()),
+                own_coverage: own.map(|o| o.coverage),
+            }
+        })
+        .collect()
+}
+
+/// The takes of `agreement` marked as disagreeing ([`take_agreement`]) as a warning naming
+/// them; `what` names the fit (`GH pivot`, `Oc`).
+pub fn disagreeing_takes(what: &str, agreement: &[TakeAgreement]) -> Option<Warning> {
+    let bad: Vec<String> = agreement
+        .iter()
+        .filter(|t| t.disagrees)
+        .map(|t| {
+            let mm = t.rms_about_others_m.map_or(f64::NAN, |v| v * 1e3);
+            format!("{} ({mm:.1} mm)", t.trial)
+        })
+        .collect();
+    (!bad.is_empty()).then(|| Warning::TakesDisagree {
+        fit: what.to_string(),
+        takes: bad,
+        of: agreement.len(),
+        max_rms_m: TAKE_MAX_RMS_M,
+    })
 }
 
 impl GhPivot {
@@ -419,10 +540,18 @@ pub fn session_gh_pivot(trials: &[&TrialPoints]) -> Result<GhPivot> {
     let first = trials.first();
     let path = first.map(|t| t.path.clone()).unwrap_or_default();
     let fit = freexo_core::human::fit_sphere(&pts).map_err(core_err(&path))?;
+    let takes: Vec<(String, Vec<Vector3<f64>>)> = trials
+        .iter()
+        .map(|t| {
+            let own = t.pivot_local.iter().flatten().copied().collect();
+            (t.trial.clone(), own)
+        })
+        .collect();
     Ok(GhPivot {
         method: first.map_or(GhMethod::PivotThorax, |t| t.gh_method),
         point: first.map_or(String::new(), |t| t.pivot_point.clone()),
         centre_local_m: fit.centre_m,
+        takes: take_agreement(&fit, &takes),
         fit,
         trials: trials.iter().map(|t| t.trial.clone()).collect(),
     })
@@ -1067,6 +1196,11 @@ pub struct AnglesMeta {
     pub oc: OcEstimate,
     /// Trials whose GH samples the `Oc` fit used.
     pub oc_trials: Vec<String>,
+    /// How each of those takes agrees with the session's `Oc` fit (GH about the pooled
+    /// sphere, [`TakeAgreement`]); empty for one take, or when the fit was not used (rejected:
+    /// SC or the model's default instead).
+    #[serde(default)]
+    pub oc_takes: Vec<TakeAgreement>,
     /// Subject scaling of the kinematic model (segment lengths, m), when θb3…θb7 were computed.
     pub scaling: Option<serde_json::Value>,
     /// The session's functional GH fit, when GH came from one.
@@ -1298,6 +1432,7 @@ pub fn trial_angles(
             methods: tp.methods.clone(),
             oc: oc.clone(),
             oc_trials: oc_trials.to_vec(),
+            oc_takes: vec![],
             scaling: None,
             gh_pivot: None,
             warnings: tp.warnings.clone(),
@@ -1475,6 +1610,17 @@ pub fn compute(inputs: &[(PathBuf, Recording)], opts: &AnglesOptions) -> Vec<Res
         let members: Vec<&TrialPoints> = g.members.iter().map(|&k| &ok_points[k]).collect();
         match session_oc(&members, opts) {
             Ok((oc, used)) => {
+                let oc_takes: Vec<(String, Vec<Vector3<f64>>)> = members
+                    .iter()
+                    .filter(|t| used.contains(&t.trial))
+                    .map(|t| (t.trial.clone(), t.gh.iter().flatten().copied().collect()))
+                    .collect();
+                // Judged only when the fit is used: a rejected fit (SC or the model's default
+                // instead) is ill-conditioned, so a take's residual about it says nothing.
+                let oc_takes = match (&oc.fit, oc.source) {
+                    (Some(f), human::OcSource::SphereFit) => take_agreement(f, &oc_takes),
+                    _ => vec![],
+                };
                 let scaled = session_scaling(&members, &oc, &opts.model);
                 for &k in &g.members {
                     let model = scaled.as_ref().ok().map(|(m, s)| (m, s));
@@ -1506,8 +1652,18 @@ pub fn compute(inputs: &[(PathBuf, Recording)], opts: &AnglesOptions) -> Vec<Res
                                 );
                             }
                         }
+                        if let Some(w) = pivot
+                            .as_ref()
+                            .and_then(|p| disagreeing_takes("GH pivot", &p.takes))
+                        {
+                            warnings::push(&mut table.meta.warnings, w);
+                        }
                         table.meta.gh_pivot = pivot.clone();
                     }
+                    if let Some(w) = disagreeing_takes("Oc", &oc_takes) {
+                        warnings::push(&mut table.meta.warnings, w);
+                    }
+                    table.meta.oc_takes = oc_takes.clone();
                     if let Some(w) = Warning::from_oc(&oc) {
                         warnings::push(&mut table.meta.warnings, w);
                     }

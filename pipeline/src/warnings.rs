@@ -60,6 +60,19 @@ pub enum Warning {
         /// The fit's RMS residual, m.
         rms_m: f64,
     },
+    /// Takes pooled into a session disagree with the others' sphere fit (GH pivot or `Oc`):
+    /// their own samples miss the sphere fitted to the other takes by more than
+    /// [`crate::angles::TAKE_MAX_RMS_M`] RMS ([`crate::angles::TakeAgreement`]).
+    TakesDisagree {
+        /// `GH pivot` or `Oc`.
+        fit: String,
+        /// The disagreeing takes, each with its RMS about the other takes' sphere.
+        takes: Vec<String>,
+        /// Takes pooled.
+        of: usize,
+        /// The bound, m.
+        max_rms_m: f64,
+    },
     /// GH from the acromion-offset regression (Rab et al. 2002): an estimate from the
     /// acromion marker, not a measured or fitted centre.
     GhAcromion,
@@ -270,6 +283,18 @@ impl fmt::Display for Warning {
                     crate::angles::GH_PIVOT_MAX_RMS_M * 1e3
                 )
             }
+            Self::TakesDisagree {
+                fit,
+                takes,
+                of,
+                max_rms_m,
+            } => write!(
+                f,
+                "{fit}: {} of the {of} takes pooled into the session disagree with the others: {} (RMS about the sphere fitted to the other takes, at most {:.0} mm): a marker moved or the takes are not one placement; fit them as separate sessions (one folder each) or drop the take",
+                takes.len(),
+                takes.join(", "),
+                max_rms_m * 1e3
+            ),
             Self::GhAcromion => f.write_str(
                 "GH: acromion-offset regression (Rab et al. 2002; no GH marker or scapula markers): an estimate, not a fitted centre",
             ),

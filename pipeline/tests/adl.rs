@@ -152,6 +152,86 @@ fn motion_map_groups_the_real_trials_and_preset_picks_the_scapula_pivot() {
     assert_eq!(groups.len(), 6, "other ADLs keep their own names");
 }
 
+/// The take-agreement gate on real takes: no clean session of either subject names a take; the
+/// first subject's F3 session with one take's elbow markers moved 30 mm (as if re-placed
+/// between takes) names that take, and only it.
+#[test]
+fn a_take_with_a_moved_marker_is_named() {
+    use freexo_pipeline::angles::TAKE_MAX_RMS_M;
+    let Some(d) = data() else { return };
+    let out = tempfile::tempdir().unwrap();
+    let disagree = |t: &AnglesTable| -> Vec<String> {
+        let w: Vec<String> = t
+            .meta
+            .warnings
+            .iter()
+            .filter(|w| w.contains("disagree with the others"))
+            .cloned()
+            .collect();
+        w
+    };
+    let mut clean = angles(&d, &out.path().join("clean"));
+    let martin = both_subjects().join("bioptim_exo_martin");
+    if martin.is_dir() {
+        clean.extend(angles(&martin, &out.path().join("martin")));
+    } else {
+        println!("SKIP (second subject): {} not present", martin.display());
+    }
+    for t in &clean {
+        assert!(
+            disagree(t).is_empty(),
+            "{}: {:?}",
+            t.meta.trial,
+            disagree(t)
+        );
+        let p = t.meta.gh_pivot.as_ref().unwrap();
+        let worst = p
+            .takes
+            .iter()
+            .map(|k| k.rms_about_others_m.unwrap())
+            .fold(0.0, f64::max);
+        assert!(worst > 0.0 && worst < TAKE_MAX_RMS_M, "{worst}");
+    }
+    // F3 with the tete take's elbow markers moved 30 mm (lab frame, constant)
+    let preset = Preset::builtin(S2M_SHOULDER).unwrap();
+    let roles = MarkerRoles::from_preset(&preset, Side::Right);
+    let moved_dir = out.path().join("data/F3");
+    std::fs::create_dir_all(&moved_dir).unwrap();
+    for f in c3d_files(&d.join("F3")) {
+        let dst = moved_dir.join(f.file_name().unwrap());
+        if !f.ends_with("F3_tete_01.c3d") {
+            std::fs::copy(&f, &dst).unwrap();
+            continue;
+        }
+        let mut rec = freexo_pipeline::sniff::read_with(&f, &Default::default()).unwrap();
+        let n_markers = rec.n_markers();
+        for role in [Role::EL, Role::EM] {
+            let m = roles.find(&rec, role).unwrap();
+            for fr in 0..rec.n_frames {
+                rec.positions_m[fr * n_markers + m][2] += 0.03;
+            }
+        }
+        std::fs::write(&dst, freexo_pipeline::c3d::to_bytes(&rec, &dst).unwrap()).unwrap();
+    }
+    let moved = angles(&out.path().join("data"), &out.path().join("moved"));
+    assert_eq!(moved.len(), 5);
+    for t in &moved {
+        let w = disagree(t);
+        assert_eq!(w.len(), 1, "{}: {w:?}", t.meta.trial);
+        assert!(w[0].starts_with("GH pivot: 1 of the 5 takes"), "{}", w[0]);
+        assert!(w[0].contains("F3_tete_01 ("), "{}", w[0]);
+    }
+    let p = moved[0].meta.gh_pivot.as_ref().unwrap();
+    for k in &p.takes {
+        println!(
+            "{}: RMS about the others {:.1} mm, about the pooled fit {:.1} mm",
+            k.trial,
+            k.rms_about_others_m.unwrap() * 1e3,
+            k.rms_about_pooled_m.unwrap() * 1e3
+        );
+    }
+}
+
 type V = [f64; 3];
 fn sub(a: V, b: V) -> V {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]

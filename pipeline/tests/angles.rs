@@ -576,6 +576,13 @@ fn every_angles_warning_reaches_the_file_the_report_and_the_summary() {
     check("gh_pivot_implausible", &|w| {
         w.starts_with("GH: pivot fit implausible (radius ") && w.contains("; RMS ")
     });
+    // ... and the take agreement names the take whose elbow moved, and no other.
+    let moved_take = session1[0].recording.trial.clone().unwrap();
+    check("gh_pivot_implausible", &|w| {
+        w.starts_with("GH pivot: 1 of the ")
+            && w.contains(&format!(": {moved_take} ("))
+            && w.contains("disagree with the others")
+    });
     check("oc_far_from_sc", &|w| {
         w.starts_with("Oc: sphere fit rejected (|Oc − SC| 0.1")
             && w.ends_with(" m > 0.04 m), SC used")

@@ -28,6 +28,18 @@ impl SphereFit {
     pub fn centre(&self) -> Vector3<f64> {
         Vector3::from(self.centre_m)
     }
+
+    /// RMS geometric residual `sqrt(mean((|p_i − c| − r)²))` of other `points` (same frame
+    /// and unit as the fit, metres) about this sphere: how well a subset, e.g. one take of a
+    /// pooled fit, agrees with it. NaN for no points.
+    pub fn rms_residual_of(&self, points: &[Vector3<f64>]) -> f64 {
+        let c = self.centre();
+        let ss: f64 = points
+            .iter()
+            .map(|p| ((p - c).norm() - self.radius_m).powi(2))
+            .sum();
+        (ss / points.len() as f64).sqrt()
+    }
 }
 
 /// Smallest number of points either fit accepts.
@@ -229,6 +241,20 @@ mod tests {
                 c + d * r + e * noise
             })
             .collect()
+    }
+
+    #[test]
+    fn a_shifted_subset_has_a_larger_residual_about_the_pooled_sphere() {
+        let c = Vector3::new(0.0, 0.0, 0.0);
+        let a = cap(300, 1.2, c, 0.25, 0.001, 1);
+        let fit = fit_sphere(&a).unwrap();
+        let same = cap(100, 1.2, c, 0.25, 0.001, 2);
+        let moved = cap(100, 1.2, c + Vector3::new(0.0, 0.0, 0.03), 0.25, 0.001, 3);
+        let rms_same = fit.rms_residual_of(&same);
+        let rms_moved = fit.rms_residual_of(&moved);
+        assert!(rms_same < 0.0015, "{rms_same}");
+        assert!(rms_moved > 0.01, "{rms_moved}");
+        assert!(fit.rms_residual_of(&[]).is_nan());
     }
 
     #[test]
