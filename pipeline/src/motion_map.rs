@@ -26,7 +26,7 @@
 
 use crate::experiment::angles::MOTIONS;
 use crate::{Error, Result};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Pattern → motion rules (see the module docs).
 #[derive(Debug, Clone, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -266,6 +266,82 @@ impl MotionMapArg {
             .as_deref()
             .map(MotionMap::from_spec)
             .transpose()
+    }
+}
+
+/// `--subject S --session S`, shared by `freexo train` and `evaluate`: which trials of a study
+/// to read, by the recordings' own subject and session (the angles metadata).
+#[derive(Debug, Clone, Default)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
+pub struct StudyArg {
+    /// Keep only the trials of this subject (the angles metadata's `subject`, e.g. `Martin`).
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub subject: Option<String>,
+    /// Keep only the trials of this session (the angles metadata's `session`, e.g. `f3`).
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub session: Option<String>,
+}
+
+impl StudyArg {
+    /// The angles files among `inputs`: files as given, folders searched recursively for
+    /// `*.angles.parquet` (sorted), each kept when its `freexo.angles` subject and session match
+    /// the filters. Errors: an unreadable file (named), a filter on a file without angles
+    /// metadata, or nothing left (the filters named).
+    pub fn select(&self, inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
+        let mut files = Vec::new();
+        for i in inputs {
+            if i.is_dir() {
+                let mut found: Vec<PathBuf> =
+                    crate::batch::discover(std::slice::from_ref(i), |p| {
+                        p.to_string_lossy().ends_with(".angles.parquet")
+                    })?
+                    .into_iter()
+                    .map(|f| f.path)
+                    .collect();
+                found.sort();
+                files.extend(found);
+            } else {
+                files.push(i.clone());
+            }
+        }
+        if self.subject.is_none() && self.session.is_none() {
+            return Ok(files);
+        }
+        let mut kept = Vec::new();
+        for f in files {
+            let kv = crate::parquet_io::read_metadata(&f)?;
+            let meta: serde_json::Value = kv
+                .get("freexo.angles")
+                .and_then(|j| serde_json::from_str(j).ok())
+                .ok_or_else(|| Error::Malformed {
+                    path: f.clone(),
+                    field: "freexo.angles".into(),
+                    value: "missing".into(),
+                    reason:
+                        "--subject / --session need the angles metadata (`freexo angles` output)"
+                            .into(),
+                })?;
+            let is = |key: &str, want: &Option<String>| {
+                want.as_deref()
+                    .is_none_or(|w| meta[key].as_str() == Some(w))
+            };
+            if is("subject", &self.subject) && is("session", &self.session) {
+                kept.push(f);
+            }
+        }
+        if kept.is_empty() {
+            return Err(Error::Malformed {
+                path: inputs.first().cloned().unwrap_or_default(),
+                field: "--subject / --session".into(),
+                value: format!(
+                    "{} / {}",
+                    self.subject.as_deref().unwrap_or("any"),
+                    self.session.as_deref().unwrap_or("any")
+                ),
+                reason: "no angles file of the inputs has that subject and session".into(),
+            });
+        }
+        Ok(kept)
     }
 }
 

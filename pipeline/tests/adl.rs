@@ -367,7 +367,7 @@ fn matches_an_independent_computation(d: &Path, file: &str) {
 fn real_data_demo_runs() {
     let Some(d) = data() else { return };
     let out = tempfile::tempdir().unwrap();
-    let res = quick_demo(d.clone(), out.path(), true);
+    let res = quick_demo(d.clone(), out.path(), true, MAP, Some(OffsetRemedy::Rest));
     assert_eq!(res.sessions.len(), 2);
     // within: both sessions, both models, on touch head
     assert_eq!(res.within.len(), 4);
@@ -380,7 +380,13 @@ fn real_data_demo_runs() {
             "{r:?}"
         );
     }
-    assert_eq!(res.remedies.len(), 3);
+    assert_eq!(res.remedies.len(), 4);
+    // one subject without a static trial: the static remedy has no rows, and a note says so
+    for (r, rows) in &res.remedies {
+        assert_eq!(rows.is_empty(), *r == OffsetRemedy::Static, "{r:?}");
+    }
+    assert!(res.notes.iter().any(|n| n
+        == "cross-session SLT_RD, offsets static: not available (no static trial of the subject)"));
     assert!(
         res.notes
             .iter()
@@ -435,13 +441,19 @@ fn real_data_demo_runs() {
 
 /// `freexo demo --data data` (the real-data path) with the reduced grid and at most 300
 /// samples, outputs in `out`; prints the tables.
-fn quick_demo(data: PathBuf, out: &Path, ik: bool) -> freexo_pipeline::experiment::adl::AdlOutput {
+fn quick_demo(
+    data: PathBuf,
+    out: &Path,
+    ik: bool,
+    map: &str,
+    remedy: Option<OffsetRemedy>,
+) -> freexo_pipeline::experiment::adl::AdlOutput {
     let cfg = AdlConfig {
         data,
         out_dir: out.to_path_buf(),
         preset: Preset::builtin(S2M_SHOULDER).unwrap(),
-        motion_map: Some(MotionMap::parse_inline(MAP).unwrap()),
-        remedy: OffsetRemedy::Rest,
+        motion_map: Some(MotionMap::parse_inline(map).unwrap()),
+        remedy,
         test_motion: "touch_head".into(),
         train: TrainConfig {
             grid: quick_grid(),
@@ -450,6 +462,8 @@ fn quick_demo(data: PathBuf, out: &Path, ik: bool) -> freexo_pipeline::experimen
         },
         kinematic_model: None,
         ik,
+        rest_quantile: freexo_pipeline::experiment::adl::REST_QUANTILE,
+        gh_method: None,
     };
     let res = run_adl(&cfg, &|_, _| {}).unwrap();
     for t in &res.tables {
@@ -499,29 +513,63 @@ fn s2m_preset_resolves_every_role_on_the_second_subject_and_ignores_the_robot() 
     assert!(robot_seen > 0, "the robot's markers are in the files");
 }
 
-/// The two-subject study as one run (`freexo demo --data datasets/adl`): sessions keyed by
-/// (subject, session), the calibration trials (no motion of the map) left out and named,
-/// within-session per session, cross-session per subject, leave-one-subject-out, and every
-/// row naming its subject.
+/// The two-subject study as one run (`freexo demo --data datasets/adl`, the default: every
+/// offset remedy side by side): sessions keyed by (subject, session), the static trials
+/// (`statique=static`) read for the static remedy only, the functional trial (no motion of the
+/// map) left out and named, within-session per session, cross-session per subject and remedy,
+/// leave-one-subject-out per remedy, and every row naming its subject.
 #[test]
 fn two_subject_demo_runs_every_protocol() {
     let out = tempfile::tempdir().unwrap();
-    let res = quick_demo(both_subjects(), out.path(), false);
+    let map = format!("{MAP},statique=static");
+    let res = quick_demo(both_subjects(), out.path(), false, &map, None);
     let labels: Vec<String> = res.sessions.iter().map(|s| s.label()).collect();
     assert_eq!(labels, ["Martin/f3", "Martin/f6", "SLT_RD/F0", "SLT_RD/F3"]);
     assert!(
-        res.notes.iter().any(|n| n.starts_with("not used (3 trials")
-            && n.contains("Martin/martin_statique")
-            && n.contains("Martin/martin_dynamique")),
+        res.notes.iter().any(|n| n
+            == "not used (1 trial no pattern of the motion map names): Martin/martin_dynamique"),
         "{:?}",
         res.notes
     );
+    // The static posture: Martin's two static trials (calibration/), through each session's
+    // own GH pivot and Oc; none for SLT_RD.
+    for s in &res.sessions {
+        let got = s.static_posture.as_ref();
+        assert_eq!(got.is_some(), s.subject == "Martin", "{}", s.label());
+        if let Some((v, from)) = got {
+            assert_eq!(
+                from,
+                "calibration/kinova_martin_statique, calibration/martin_statique"
+            );
+            assert!(v.iter().all(|x| x.is_finite() && x.abs() < 1.0), "{v:?}");
+        }
+    }
+    let remedy_of = |p: &str| p.rsplit("offsets ").next().unwrap().to_string();
     // Within: 4 sessions × 2 models on touch head.
     assert_eq!(res.within.len(), 8);
-    // Cross: per subject, the second session's motions (5 each) × 2 models.
-    assert_eq!(res.cross.len(), 20);
-    // Leave-one-subject-out: Martin's 5 motions and SLT_RD's 6, × 2 models.
-    assert_eq!(res.loso.len(), 22);
+    // Cross: per subject, the second session's motions (5 each) × 2 models, per remedy:
+    // Martin all four, SLT_RD all but static.
+    assert_eq!(res.cross.len(), 4 * 10 + 3 * 10);
+    for r in &res.cross {
+        assert!(
+            r.subject == "Martin" || remedy_of(&r.protocol) != "static",
+            "{r:?}"
+        );
+    }
+    // Leave-one-subject-out: Martin's 5 motions and SLT_RD's 6, × 2 models, per remedy but
+    // static (a subject trains or tests without one).
+    assert_eq!(res.loso.len(), 3 * 22);
+    assert!(res.loso.iter().all(|r| remedy_of(&r.protocol) != "static"));
+    // Every pooled row shows the spread over its test trials.
+    for (_, rows) in &res.remedies {
+        for r in rows {
+            assert_eq!(r.per_trial_rmse_rad.len(), 5, "{r:?}");
+            for k in 0..2 {
+                let [lo, hi] = r.trial_rmse_range_rad(k);
+                assert!(lo <= r.rmse_rad[k] && r.rmse_rad[k] <= hi, "{r:?}");
+            }
+        }
+    }
     for r in res.within.iter().chain(&res.cross).chain(&res.loso) {
         assert!(r.protocol.contains(&r.subject), "{r:?}");
         assert!(r.rmse_rad.iter().all(|e| e.is_finite()), "{r:?}");
@@ -548,4 +596,90 @@ fn two_subject_demo_runs_every_protocol() {
     // The rest-posture decomposition compares sessions of one subject only.
     assert!(text.contains("Martin/f6 − Martin/f3") && text.contains("SLT_RD/F3 − SLT_RD/F0"));
     assert!(!text.contains("Martin/f3 − SLT_RD") && !text.contains("SLT_RD/F0 − Martin"));
+}
+
+/// The static remedy with a session's own static trial (copied into its folder): the posture is
+/// that trial's median girdle angles as the angles stage wrote them for the session (the same
+/// GH pivot and Oc), computed independently from the written file.
+#[test]
+fn a_sessions_own_static_trial_is_its_posture() {
+    let martin = both_subjects().join("bioptim_exo_martin");
+    let dir = tempfile::tempdir().unwrap();
+    let f3 = dir.path().join("data/f3");
+    std::fs::create_dir_all(&f3).unwrap();
+    for f in c3d_files(&martin.join("f3"))
+        .into_iter()
+        .chain([martin.join("calibration/martin_statique.c3d")])
+    {
+        std::fs::copy(&f, f3.join(f.file_name().unwrap())).unwrap();
+    }
+    let out = dir.path().join("out");
+    let map = format!("{MAP},statique=static");
+    let res = quick_demo(
+        dir.path().join("data"),
+        &out,
+        false,
+        &map,
+        Some(OffsetRemedy::Static),
+    );
+    let (v, from) = res.sessions[0].static_posture.clone().unwrap();
+    assert_eq!(from, "f3/martin_statique");
+    let written = AnglesTrial::read(&out.join("angles/f3/martin_statique.angles.parquet")).unwrap();
+    let median = |k: usize| {
+        let mut x: Vec<f64> = written
+            .girdle
+            .iter()
+            .map(|g| g[k])
+            .filter(|x| x.is_finite())
+            .collect();
+        x.sort_by(f64::total_cmp);
+        let n = x.len();
+        if n % 2 == 1 {
+            x[n / 2]
+        } else {
+            0.5 * (x[n / 2 - 1] + x[n / 2])
+        }
+    };
+    for (k, got) in v.iter().enumerate() {
+        let want = median(k);
+        assert!((got - want).abs() < 1e-12, "{k}: {got} vs {want}");
+    }
+    println!(
+        "static posture of Martin/f3 (own static trial): φed {:.4}, φpr {:.4} rad",
+        v[0], v[1]
+    );
+}
+
+/// `freexo train` / `evaluate` on a study folder: `--subject` / `--session` pick the trials by
+/// the recordings' own metadata, whatever the folder layout; a filter that matches nothing is
+/// an error naming it.
+#[test]
+fn study_folders_are_selected_by_subject_and_session() {
+    use freexo_pipeline::motion_map::StudyArg;
+    let out = tempfile::tempdir().unwrap();
+    let all = angles(&both_subjects(), out.path());
+    let pick = |subject: Option<&str>, session: Option<&str>| {
+        StudyArg {
+            subject: subject.map(str::to_owned),
+            session: session.map(str::to_owned),
+        }
+        .select(&[out.path().to_path_buf()])
+    };
+    assert_eq!(pick(None, None).unwrap().len(), all.len());
+    let f6 = pick(Some("Martin"), Some("f6")).unwrap();
+    assert_eq!(f6.len(), 5);
+    for f in &f6 {
+        let t = AnglesTable::read_parquet(f).unwrap();
+        assert_eq!(
+            (t.meta.subject.as_str(), t.meta.session.as_str()),
+            ("Martin", "f6")
+        );
+    }
+    let slt = pick(Some("SLT_RD"), None).unwrap();
+    assert_eq!(slt.len(), 11);
+    let e = pick(Some("Martin"), Some("F0")).unwrap_err().to_string();
+    assert!(
+        e.contains("--subject / --session") && e.contains("Martin / F0"),
+        "{e}"
+    );
 }

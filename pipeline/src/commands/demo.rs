@@ -49,15 +49,29 @@ pub struct Args {
     #[command(flatten)]
     pub motion_map: crate::motion_map::MotionMapArg,
     /// Real recordings: how the sessions' girdle angles are made comparable in the
-    /// cross-session table (every remedy is also shown in its own table).
-    #[arg(long, value_enum, default_value = "rest")]
-    pub offsets: OffsetRemedy,
+    /// cross-session and leave-one-subject-out tables. Default: every remedy side by side
+    /// (no remedy holds on both subjects of datasets/adl; docs/experiment.md); the pooled
+    /// per-remedy table is always shown.
+    #[arg(long, value_enum)]
+    pub offsets: Option<OffsetRemedy>,
     /// Real recordings: the within-session test motion.
     #[arg(long, default_value = "touch_head")]
     pub test_motion: String,
     /// Real recordings: skip the CTPPG-IK / J-IK comparison.
     #[arg(long)]
     pub no_ik: bool,
+    /// Real recordings: the quantile of φpo below which a frame counts as rest (the `rest`
+    /// remedy's posture), in (0, 1).
+    #[arg(long, default_value_t = crate::experiment::adl::REST_QUANTILE)]
+    pub rest_quantile: f64,
+    /// Real recordings: how GH is obtained (default: the preset's choice; s2m_shoulder: the
+    /// scapula pivot fit).
+    #[arg(long, value_enum)]
+    pub gh: Option<crate::angles::GhMethod>,
+    /// No zero-phase low-pass of the predictions before scoring (default: 15 Hz, as in the
+    /// paper).
+    #[arg(long)]
+    pub no_filter: bool,
 }
 
 fn find(dir: &Path, suffix: &str, out: &mut Vec<PathBuf>) {
@@ -83,6 +97,9 @@ fn train_config(args: &Args) -> TrainConfig {
         train.grid = quick_grid();
         train.max_samples = Some(args.max_samples.min(600));
     }
+    if args.no_filter {
+        train.filter_hz = None;
+    }
     train
 }
 
@@ -98,6 +115,8 @@ fn run_real(args: &Args, start: Instant) -> anyhow::Result<ExitCode> {
         train: train_config(args),
         kinematic_model: args.kinematic_model.clone(),
         ik: !args.no_ik,
+        rest_quantile: args.rest_quantile,
+        gh_method: args.gh,
     };
     println!(
         "real recordings under {}: preset {}, motion map {}, offsets {}",
@@ -107,7 +126,7 @@ fn run_real(args: &Args, start: Instant) -> anyhow::Result<ExitCode> {
             || "none (motions from file names)".into(),
             |m| m.to_inline()
         ),
-        cfg.remedy.name()
+        cfg.remedy.map_or("all, side by side", |r| r.name())
     );
     let bar = indicatif::ProgressBar::new(0);
     let progress = |d: usize, t: usize| {
@@ -130,6 +149,9 @@ fn run_real(args: &Args, start: Instant) -> anyhow::Result<ExitCode> {
     for n in &out.notes {
         println!("note: {n}");
     }
+    let json = cfg.out_dir.join("adl.json");
+    crate::experiment::io::write_bytes(&json, out.to_json(&cfg).as_bytes())?;
+    println!("note: every score row: {}", json.display());
     print_took(start, &out.stage_s);
     Ok(ExitCode::SUCCESS)
 }

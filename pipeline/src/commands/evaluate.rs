@@ -34,7 +34,8 @@ pub struct Args {
     /// The model file.
     #[command(flatten)]
     pub girdle: ModelArg,
-    /// Angles Parquet files to evaluate on.
+    /// Angles Parquet files to evaluate on, or folders of them (searched recursively;
+    /// `--subject` / `--session` select by the files' metadata).
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// Output directory: `<trial>.predictions.parquet` per trial, `evaluate.json` and the tables
@@ -47,6 +48,10 @@ pub struct Args {
     /// Motions named by the user (`--motion-map`), grouping the per-motion scores.
     #[command(flatten)]
     pub motion_map: crate::motion_map::MotionMapArg,
+    /// Which trials of the inputs (files or folders of angles files) to read, by the
+    /// recordings' own subject and session.
+    #[command(flatten)]
+    pub study: crate::motion_map::StudyArg,
     /// Do not low-pass the predictions (default: the model's cutoff).
     #[arg(long)]
     pub no_filter: bool,
@@ -56,7 +61,8 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let model = args.girdle.read()?;
     let map = args.motion_map.map()?;
-    let trials = crate::motion_map::read_trials_mapped(&args.inputs, map.as_ref())?;
+    let inputs = args.study.select(&args.inputs)?;
+    let trials = crate::motion_map::read_trials_mapped(&inputs, map.as_ref())?;
     let filter_hz = if args.no_filter {
         None
     } else {

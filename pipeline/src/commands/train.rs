@@ -9,7 +9,8 @@ use std::process::ExitCode;
 /// Arguments of `freexo train`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Angles Parquet files (`freexo angles` output), one trial each.
+    /// Angles Parquet files (`freexo angles` output), one trial each, or folders of them
+    /// (searched recursively; `--subject` / `--session` select by the files' metadata).
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// Output model file (JSON).
@@ -49,6 +50,10 @@ pub struct Args {
     /// Motions named by the user (`--motion-map`), used by --motions and --poly-motions.
     #[command(flatten)]
     pub motion_map: crate::motion_map::MotionMapArg,
+    /// Which trials of the inputs (files or folders of angles files) to read, by the
+    /// recordings' own subject and session.
+    #[command(flatten)]
+    pub study: crate::motion_map::StudyArg,
     /// Motions to train the MLS-SVR on (comma-separated; default: all inputs).
     #[arg(long, value_delimiter = ',')]
     pub motions: Vec<String>,
@@ -110,12 +115,9 @@ impl Args {
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let cfg = args.config()?;
     let map = args.motion_map.map()?;
-    let trials = crate::motion_map::read_trials_mapped(&args.inputs, map.as_ref())?;
-    let files: Vec<String> = args
-        .inputs
-        .iter()
-        .map(|p| p.display().to_string())
-        .collect();
+    let inputs = args.study.select(&args.inputs)?;
+    let trials = crate::motion_map::read_trials_mapped(&inputs, map.as_ref())?;
+    let files: Vec<String> = inputs.iter().map(|p| p.display().to_string()).collect();
     let bar = indicatif::ProgressBar::new(0);
     bar.set_style(
         indicatif::ProgressStyle::with_template("grid search {bar:40} {pos}/{len} (p, fold) {eta}")

@@ -35,7 +35,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// How the girdle angles of different sessions are made comparable (`freexo demo --offsets`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum OffsetRemedy {
     /// None: each session's angles about its own pooled `Oc`, as `freexo angles` wrote them.
@@ -44,8 +44,14 @@ pub enum OffsetRemedy {
     /// (φed, φpr) of the frames with the arm lowest (φpo at or below the session's 5th
     /// percentile). The rest posture is a calibration measurement (arm hanging at donning), so
     /// the remedy is available on line; predictions are relative to it.
-    #[default]
     Rest,
+    /// Zero the girdle angles to the subject's recorded static posture: the trials the motion
+    /// map names [`STATIC_MOTION`] (the session's own, else the subject's from any folder, e.g.
+    /// `calibration/`), their markers put through *this* session's GH pivot and `Oc`, median
+    /// (φed, φpr). A fixed posture seen through each session's estimates: what differs between
+    /// sessions is the estimates (and any re-placed markers), not the posture. Unavailable for
+    /// a subject without a static trial.
+    Static,
     /// Per-session centring: subtract each session's mean (φed, φpr) over all its frames. It
     /// uses the test session's girdle angles (the quantity predicted), so it is an oracle bound,
     /// not a usable protocol.
@@ -54,15 +60,22 @@ pub enum OffsetRemedy {
 
 impl OffsetRemedy {
     /// Every remedy, in table order.
-    pub const ALL: [OffsetRemedy; 3] =
-        [OffsetRemedy::None, OffsetRemedy::Rest, OffsetRemedy::Centre];
+    pub const ALL: [OffsetRemedy; 4] = [
+        OffsetRemedy::None,
+        OffsetRemedy::Rest,
+        OffsetRemedy::Static,
+        OffsetRemedy::Centre,
+    ];
 
     /// One-line description (printed by the demo).
     pub fn describe(self) -> &'static str {
         match self {
             OffsetRemedy::None => "none (each session's angles about its own pooled Oc)",
             OffsetRemedy::Rest => {
-                "rest (girdle angles zeroed to each session's rest posture: median φed, φpr of the frames with φpo ≤ the session's 5th percentile)"
+                "rest (girdle angles zeroed to each session's rest posture: median φed, φpr of the frames with φpo ≤ the session's --rest-quantile quantile, 0.05 by default)"
+            }
+            OffsetRemedy::Static => {
+                "static (girdle angles zeroed to the subject's recorded static posture, seen through each session's GH pivot and Oc)"
             }
             OffsetRemedy::Centre => {
                 "centre (each session's mean φed, φpr subtracted; uses the test session's girdle angles: an oracle bound)"
@@ -75,6 +88,7 @@ impl OffsetRemedy {
         match self {
             OffsetRemedy::None => "none",
             OffsetRemedy::Rest => "rest",
+            OffsetRemedy::Static => "static",
             OffsetRemedy::Centre => "centre",
         }
     }
@@ -85,8 +99,13 @@ impl OffsetRemedy {
 /// or below, and RMSE is the figure to read.
 pub const R2_MIN_STD_RAD: f64 = 0.03;
 
-/// Quantile of φpo below which a frame counts as rest (arm lowest) for [`OffsetRemedy::Rest`].
+/// Default quantile of φpo below which a frame counts as rest (arm lowest) for
+/// [`OffsetRemedy::Rest`] ([`AdlConfig::rest_quantile`], `freexo demo --rest-quantile`).
 pub const REST_QUANTILE: f64 = 0.05;
+
+/// The motion a motion map gives a static calibration trial (e.g. `statique=static`): no
+/// protocol trains or tests on it; [`OffsetRemedy::Static`] reads its posture.
+pub const STATIC_MOTION: &str = "static";
 
 /// Settings of the real-data experiment.
 #[derive(Debug, Clone)]
@@ -100,8 +119,10 @@ pub struct AdlConfig {
     pub preset: Preset,
     /// Motions named by the user.
     pub motion_map: Option<MotionMap>,
-    /// The offset remedy of the cross-session table.
-    pub remedy: OffsetRemedy,
+    /// The offset remedy of the cross-session and leave-one-subject-out tables; `None`: every
+    /// remedy side by side (the grid search on the angles as written, `none`, and each remedy
+    /// trained with those hyper-parameters).
+    pub remedy: Option<OffsetRemedy>,
     /// The within-session test motion (the paper: `touch_head`).
     pub test_motion: String,
     /// Training settings (grid, CV, sample cap, filter).
@@ -110,6 +131,10 @@ pub struct AdlConfig {
     pub kinematic_model: Option<PathBuf>,
     /// Run the IK comparison.
     pub ik: bool,
+    /// Quantile of φpo below which a frame counts as rest ([`OffsetRemedy::Rest`]), in (0, 1).
+    pub rest_quantile: f64,
+    /// How GH is obtained (`None`: the preset's choice, [`Preset::gh`]).
+    pub gh_method: Option<crate::angles::GhMethod>,
 }
 
 /// One session's trials and their angles metadata: a (subject, session) of the study.
@@ -125,6 +150,12 @@ pub struct Session {
     pub meta: Vec<AnglesMeta>,
     /// Source mocap file of each trial.
     pub sources: Vec<PathBuf>,
+    /// The recorded static posture through this session's GH pivot and `Oc` (median φed,
+    /// φpr, rad; [`OffsetRemedy::Static`]), and where it came from; `None` without a static
+    /// trial of the subject.
+    pub static_posture: Option<([f64; 2], String)>,
+    /// Quantile of φpo below which a frame counts as rest ([`AdlConfig::rest_quantile`]).
+    pub rest_quantile: f64,
 }
 
 impl Session {
@@ -144,11 +175,11 @@ impl Session {
     }
 
     /// The rest posture: median (φed, φpr) of the frames with φpo ≤ the session's
-    /// [`REST_QUANTILE`] quantile, rad.
+    /// [`Self::rest_quantile`] quantile, rad.
     pub fn rest_girdle_rad(&self) -> [f64; 2] {
         let s = self.samples();
         let po: Vec<f64> = s.iter().map(|v| v[0]).collect();
-        let cut = percentile(&po, REST_QUANTILE);
+        let cut = percentile(&po, self.rest_quantile);
         let rest: Vec<&[f64; 3]> = s.iter().filter(|v| v[0] <= cut).collect();
         [
             median(&rest.iter().map(|v| v[1]).collect::<Vec<_>>()),
@@ -166,30 +197,34 @@ impl Session {
         ]
     }
 
-    /// The offset a remedy subtracts from this session's girdle angles, rad.
-    pub fn offset_rad(&self, r: OffsetRemedy) -> [f64; 2] {
+    /// The offset a remedy subtracts from this session's girdle angles, rad; `None` when the
+    /// remedy has nothing to go on (static: no static trial of the subject).
+    pub fn offset_rad(&self, r: OffsetRemedy) -> Option<[f64; 2]> {
         match r {
-            OffsetRemedy::None => [0.0, 0.0],
-            OffsetRemedy::Rest => self.rest_girdle_rad(),
-            OffsetRemedy::Centre => self.mean_girdle_rad(),
+            OffsetRemedy::None => Some([0.0, 0.0]),
+            OffsetRemedy::Rest => Some(self.rest_girdle_rad()),
+            OffsetRemedy::Static => self.static_posture.as_ref().map(|(v, _)| *v),
+            OffsetRemedy::Centre => Some(self.mean_girdle_rad()),
         }
     }
 
     /// The trials with the remedy's offset subtracted from φed, φpr (θb1, θb2 unchanged: the IK
-    /// uses absolute angles).
-    pub fn with_remedy(&self, r: OffsetRemedy) -> Vec<AnglesTrial> {
-        let off = self.offset_rad(r);
-        self.trials
-            .iter()
-            .map(|t| {
-                let mut t = t.clone();
-                for g in &mut t.girdle {
-                    g[0] -= off[0];
-                    g[1] -= off[1];
-                }
-                t
-            })
-            .collect()
+    /// uses absolute angles); `None` when the remedy is unavailable ([`Self::offset_rad`]).
+    pub fn with_remedy(&self, r: OffsetRemedy) -> Option<Vec<AnglesTrial>> {
+        let off = self.offset_rad(r)?;
+        Some(
+            self.trials
+                .iter()
+                .map(|t| {
+                    let mut t = t.clone();
+                    for g in &mut t.girdle {
+                        g[0] -= off[0];
+                        g[1] -= off[1];
+                    }
+                    t
+                })
+                .collect(),
+        )
     }
 }
 
@@ -214,9 +249,25 @@ pub struct AdlRow {
     pub rmse_rad: [f64; 2],
     /// Max abs error of φed, φpr, rad.
     pub max_abs_rad: [f64; 2],
+    /// The spread over the test trials pooled in the row: each trial scored alone, (trial,
+    /// RMSE φed, φpr), rad.
+    pub per_trial_rmse_rad: Vec<(String, [f64; 2])>,
 }
 
 impl AdlRow {
+    /// The smallest and largest per-trial RMSE of output `k` (0 = φed, 1 = φpr), rad.
+    pub fn trial_rmse_range_rad(&self, k: usize) -> [f64; 2] {
+        let v = self
+            .per_trial_rmse_rad
+            .iter()
+            .map(|(_, e)| e[k])
+            .filter(|e| e.is_finite());
+        [
+            v.clone().fold(f64::INFINITY, f64::min),
+            v.fold(f64::NEG_INFINITY, f64::max),
+        ]
+    }
+
     /// True when R² of output `k` is not worth reading (std below [`R2_MIN_STD_RAD`], or
     /// not a number).
     pub fn r2_meaningless(&self, k: usize) -> bool {
@@ -251,7 +302,23 @@ pub fn rows_by_motion(protocol: &str, subject: &str, frames: &[PredictionFrames]
             ("polynomial", cat(&|p| &p.poly_ed), cat(&|p| &p.poly_pr)),
         ] {
             let (a, b) = (score(&ed, &ped), score(&pr, &ppr));
+            let per_trial_rmse_rad: Vec<(String, [f64; 2])> = of
+                .iter()
+                .map(|p| {
+                    let (m_ed, m_pr) = if model == "mls_svr" {
+                        (&p.mls_ed, &p.mls_pr)
+                    } else {
+                        (&p.poly_ed, &p.poly_pr)
+                    };
+                    let e = [
+                        score(&p.phi_ed, m_ed).rmse_rad,
+                        score(&p.phi_pr, m_pr).rmse_rad,
+                    ];
+                    (p.trial.clone(), e)
+                })
+                .collect();
             rows.push(AdlRow {
+                per_trial_rmse_rad,
                 protocol: protocol.into(),
                 subject: subject.into(),
                 motion: m.clone(),
@@ -299,6 +366,14 @@ pub fn score_table(caption: &str, rows: &[AdlRow]) -> TextTable {
             s
         }
     };
+    // one trial: its RMSE is the row's, no spread to show
+    let spread = |r: &AdlRow, k: usize| match r.per_trial_rmse_rad.len() {
+        0 | 1 => "—".to_string(),
+        n => {
+            let [lo, hi] = r.trial_rmse_range_rad(k);
+            format!("{n}: {}–{}", f4(lo), f4(hi))
+        }
+    };
     TextTable {
         caption: format!(
             "{caption}\n(θ1 = φed, θ2 = φpr; * = std of the measured angle < {R2_MIN_STD_RAD} rad: R² is meaningless there, read RMSE)"
@@ -314,6 +389,8 @@ pub fn score_table(caption: &str, rows: &[AdlRow]) -> TextTable {
             "R² θ2",
             "RMSE θ1 (rad)",
             "RMSE θ2 (rad)",
+            "per trial: RMSE θ1 min–max",
+            "RMSE θ2 min–max",
             "max|e| θ1/θ2 (rad)",
             "paper θ1 / θ2",
         ]
@@ -333,6 +410,8 @@ pub fn score_table(caption: &str, rows: &[AdlRow]) -> TextTable {
                     r2(r, 1),
                     f4(r.rmse_rad[0]),
                     f4(r.rmse_rad[1]),
+                    spread(r, 0),
+                    spread(r, 1),
                     format!("{} / {}", f4(r.max_abs_rad[0]), f4(r.max_abs_rad[1])),
                     paper_figure(&r.motion, &r.model),
                 ]
@@ -407,7 +486,7 @@ pub fn session_offsets(s: &Session, roles: &MarkerRoles, side: Side) -> Result<S
     let mut gh_rest = Vec::new();
     let rest_cut = {
         let po: Vec<f64> = s.samples().iter().map(|v| v[0]).collect();
-        percentile(&po, REST_QUANTILE)
+        percentile(&po, s.rest_quantile)
     };
     let opts = AnglesOptions {
         roles: roles.clone(),
@@ -483,6 +562,44 @@ pub fn session_offsets(s: &Session, roles: &MarkerRoles, side: Side) -> Result<S
         rest_rad: rest,
         rest_phi_po_rad: rest_po,
     })
+}
+
+/// The static posture of the trials `statics` (mocap files) seen through session `s`'s GH
+/// estimate and `Oc`: GH per frame from the static markers by `opts`' GH method (the session's
+/// pivot, scapula frame, when it has one), girdle angles about the session's `Oc`, median
+/// (φed, φpr) over every frame, rad ([`OffsetRemedy::Static`]). Errors name the file
+/// (unreadable, no usable frame).
+pub fn static_posture_rad(
+    statics: &[PathBuf],
+    s: &Session,
+    opts: &AnglesOptions,
+) -> Result<[f64; 2]> {
+    let meta = s.meta.first().ok_or_else(|| Error::Malformed {
+        path: s.label().into(),
+        field: "trials".into(),
+        value: "0".into(),
+        reason: "a session without trials".into(),
+    })?;
+    let oc = Vector3::from(meta.oc.oc_m);
+    let (mut ed, mut pr) = (Vec::new(), Vec::new());
+    for src in statics {
+        let rec = crate::sniff::read_with(src, &Default::default())?;
+        let tp = crate::angles::trial_points(&rec, src, opts, meta.gh_pivot.as_ref())?;
+        for g in tp.gh.iter().flatten() {
+            if let Ok(a) = girdle_angles(*g, oc) {
+                ed.push(a.phi_ed_rad);
+                pr.push(a.phi_pr_rad);
+            }
+        }
+    }
+    if ed.is_empty() {
+        return Err(Error::NoUsableFrames {
+            path: statics.first().cloned().unwrap_or_default(),
+            frames: 0,
+            reason: format!("no frame of the static trial(s) gave GH for {}", s.label()),
+        });
+    }
+    Ok([median(&ed), median(&pr)])
 }
 
 /// Splits the rest-posture difference between two sessions (b − a) into the part due to the
@@ -599,6 +716,54 @@ pub struct AdlOutput {
     pub stage_s: Vec<(String, f64)>,
 }
 
+impl AdlOutput {
+    /// Every score row as one JSON document (`OUT/adl.json` of `freexo demo --data`): the
+    /// settings, the sessions with their rest and static postures, and the within-session,
+    /// cross-session, leave-one-subject-out and per-remedy rows ([`AdlRow`], rad).
+    pub fn to_json(&self, cfg: &AdlConfig) -> String {
+        let sessions: Vec<serde_json::Value> = self
+            .sessions
+            .iter()
+            .map(|s| {
+                serde_json::json!({
+                    "session": s.label(),
+                    "trials": s.trials.iter().map(|t| &t.trial).collect::<Vec<_>>(),
+                    "rest_rad": s.rest_girdle_rad(),
+                    "static_rad": s.static_posture.as_ref().map(|(v, _)| v),
+                    "static_from": s.static_posture.as_ref().map(|(_, f)| f),
+                })
+            })
+            .collect();
+        let remedies: Vec<serde_json::Value> = self
+            .remedies
+            .iter()
+            .map(|(r, rows)| serde_json::json!({"remedy": r, "rows": rows}))
+            .collect();
+        let doc = serde_json::json!({
+            "format": "freexo-adl-scores",
+            "version": 1,
+            "settings": {
+                "data": cfg.data.display().to_string(),
+                "preset": cfg.preset.name,
+                "motion_map": cfg.motion_map.as_ref().map(|m| m.to_inline()),
+                "remedy": cfg.remedy,
+                "rest_quantile": cfg.rest_quantile,
+                "gh_method": cfg.gh_method,
+                "filter_hz": cfg.train.filter_hz,
+                "grid_points": cfg.train.grid.len(),
+                "max_samples": cfg.train.max_samples,
+            },
+            "sessions": sessions,
+            "within": self.within,
+            "cross": self.cross,
+            "leave_one_subject_out": self.loso,
+            "remedies": remedies,
+            "notes": self.notes,
+        });
+        serde_json::to_string_pretty(&doc).unwrap_or_default()
+    }
+}
+
 fn predict_all(
     model: &super::model_file::GirdleModel,
     trials: &[AnglesTrial],
@@ -649,9 +814,21 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
     let base = AnglesOptions {
         side,
         motion_map: cfg.motion_map.clone(),
-        gh_preferred: crate::commands::angles::preset_gh(&cfg.preset)?,
+        gh_method: cfg.gh_method.unwrap_or_default(),
+        gh_preferred: match cfg.gh_method {
+            None => crate::commands::angles::preset_gh(&cfg.preset)?,
+            Some(_) => None,
+        },
         ..AnglesOptions::default()
     };
+    if !(cfg.rest_quantile > 0.0 && cfg.rest_quantile < 1.0) {
+        return Err(Error::Malformed {
+            path: cfg.data.clone(),
+            field: "--rest-quantile".into(),
+            value: cfg.rest_quantile.to_string(),
+            reason: "a quantile in (0, 1)".into(),
+        });
+    }
     let report = crate::commands::angles::run_inputs(
         &bcfg,
         &inputs,
@@ -662,6 +839,8 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
     report.write_json(&bcfg)?;
     let mut sessions: Vec<Session> = Vec::new();
     let mut unmapped: Vec<String> = Vec::new();
+    // (subject, session, trial, source) of the static calibration trials
+    let mut statics: Vec<(String, String, String, PathBuf)> = Vec::new();
     for (inp, f) in inputs.iter().zip(&report.files) {
         warn(&mut notes, &inp.path.display().to_string(), &f.warnings);
         let Some(out) = f.outputs.first() else {
@@ -683,6 +862,10 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
             continue;
         }
         let (subject, name) = (table.meta.subject.clone(), table.meta.session.clone());
+        if trial.motion == STATIC_MOTION {
+            statics.push((subject, name, trial.trial.clone(), inp.path.clone()));
+            continue;
+        }
         let s = match sessions
             .iter_mut()
             .position(|s| s.subject == subject && s.name == name)
@@ -695,6 +878,8 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
                     trials: vec![],
                     meta: vec![],
                     sources: vec![],
+                    static_posture: None,
+                    rest_quantile: cfg.rest_quantile,
                 });
                 sessions.last_mut().expect("just pushed")
             }
@@ -704,10 +889,51 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
         s.sources.push(inp.path.clone());
     }
     sessions.sort_by(|a, b| (&a.subject, &a.name).cmp(&(&b.subject, &b.name)));
+    // The static posture of each session: its own static trials, else its subject's.
+    for s in &mut sessions {
+        let own: Vec<&(String, String, String, PathBuf)> = statics
+            .iter()
+            .filter(|t| t.0 == s.subject && t.1 == s.name)
+            .collect();
+        let used = if own.is_empty() {
+            statics.iter().filter(|t| t.0 == s.subject).collect()
+        } else {
+            own
+        };
+        if used.is_empty() {
+            continue;
+        }
+        let paths: Vec<PathBuf> = used.iter().map(|t| t.3.clone()).collect();
+        let from = used
+            .iter()
+            .map(|t| format!("{}/{}", t.1, t.2))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let opts = AnglesOptions {
+            roles: roles.clone(),
+            ..base.clone()
+        };
+        match static_posture_rad(&paths, s, &opts) {
+            Ok(v) => {
+                notes.push(format!(
+                    "static posture of {} from {from}: φed {:.4}, φpr {:.4} rad (through the session's GH estimate and Oc)",
+                    s.label(),
+                    v[0],
+                    v[1]
+                ));
+                s.static_posture = Some((v, from));
+            }
+            Err(e) => notes.push(format!("static posture of {}: {e}", s.label())),
+        }
+    }
     if !unmapped.is_empty() {
         notes.push(format!(
-            "not used ({} trials no pattern of the motion map names): {}",
-            unmapped.len(),
+            "not used ({} no pattern of the motion map names): {}",
+            if unmapped.len() == 1 {
+                "1 trial".to_string()
+            } else {
+                format!("{} trials", unmapped.len())
+            },
             unmapped.join(", ")
         ));
     }
@@ -784,10 +1010,18 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
     }
     lap("within", &mut stage_s);
 
-    // 3. cross-session, per subject: its first session trains, each other one tests
+    // 3. cross-session, per subject: its first session trains, each other one tests. The grid
+    // search runs once, on the chosen remedy (or on the angles as written when every remedy
+    // is shown); each other remedy is trained with those hyper-parameters.
+    let search = cfg.remedy.unwrap_or(OffsetRemedy::None);
+    let shown: Vec<OffsetRemedy> = cfg.remedy.map_or(OffsetRemedy::ALL.to_vec(), |r| vec![r]);
     let mut cross = Vec::new();
     let mut remedies: Vec<(OffsetRemedy, Vec<AdlRow>)> =
         OffsetRemedy::ALL.iter().map(|r| (*r, Vec::new())).collect();
+    let fixed = |params: MlsSvrParams| TrainConfig {
+        fixed: Some(params),
+        ..cfg.train.clone()
+    };
     for subject in &subjects {
         let own: Vec<&Session> = sessions.iter().filter(|s| &s.subject == subject).collect();
         let [a, others @ ..] = own.as_slice() else {
@@ -797,55 +1031,77 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
             notes.push(format!("cross-session {subject}: skipped (one session)"));
             continue;
         }
-        let train_trials = a.with_remedy(cfg.remedy);
-        let names: Vec<String> = train_trials
+        let names: Vec<String> = a
+            .trials
             .iter()
             .map(|t| t.path.display().to_string())
             .collect();
-        let out = train(&train_trials, &names, &cfg.train, progress)?;
+        let Some(search_trials) = a.with_remedy(search) else {
+            notes.push(format!(
+                "cross-session {subject}: skipped (offsets {}: {} has no static trial)",
+                search.name(),
+                a.label()
+            ));
+            continue;
+        };
+        let searched = train(&search_trials, &names, &cfg.train, progress)?;
         warn(
             &mut notes,
             &format!("cross {}", a.label()),
-            &out.model.doc.warnings,
+            &searched.model.doc.warnings,
         );
-        let params: MlsSvrParams = out.params;
+        let params: MlsSvrParams = searched.params;
         super::io::write_bytes(
             &cfg.out_dir.join(format!(
                 "cross_{}.model.json",
                 super::io::file_safe(&a.label())
             )),
-            out.model.to_json().as_bytes(),
+            searched.model.to_json().as_bytes(),
         )?;
-        for b in others {
-            let proto = format!("cross {subject} {}→{}", a.name, b.name);
-            let frames = predict_all(&out.model, &b.with_remedy(cfg.remedy))?;
-            for f in &frames {
-                warn(&mut notes, &format!("{proto}: {}", f.trial), &f.warnings);
-            }
-            cross.extend(rows_by_motion(&proto, subject, &frames));
-            report_predictions.extend(frames);
-            // each remedy with the hyper-parameters chosen above, all motions pooled
-            for (r, rows) in &mut remedies {
-                let tt = a.with_remedy(*r);
-                let fixed = TrainConfig {
-                    fixed: Some(params),
-                    ..cfg.train.clone()
-                };
-                let m = train(&tt, &names, &fixed, progress)?;
+        for (r, pooled) in &mut remedies {
+            let (Some(tt), true) = (
+                a.with_remedy(*r),
+                others.iter().all(|b| b.offset_rad(*r).is_some()),
+            ) else {
+                notes.push(format!(
+                    "cross-session {subject}, offsets {}: not available (no static trial of the subject)",
+                    r.name()
+                ));
+                continue;
+            };
+            let model = if *r == search {
+                searched.model.clone()
+            } else {
+                let m = train(&tt, &names, &fixed(params), progress)?;
                 warn(
                     &mut notes,
                     &format!("cross {}, offsets {}", a.label(), r.name()),
                     &m.model.doc.warnings,
                 );
-                let mut frames = predict_all(&m.model, &b.with_remedy(*r))?;
+                m.model
+            };
+            for b in others {
+                let proto = format!(
+                    "cross {subject} {}→{}, offsets {}",
+                    a.name,
+                    b.name,
+                    r.name()
+                );
+                let test = b.with_remedy(*r).expect("checked above");
+                let mut frames = predict_all(&model, &test)?;
+                for f in &frames {
+                    warn(&mut notes, &format!("{proto}: {}", f.trial), &f.warnings);
+                }
+                if shown.contains(r) {
+                    cross.extend(rows_by_motion(&proto, subject, &frames));
+                    if *r == search {
+                        report_predictions.extend(frames.iter().cloned());
+                    }
+                }
                 for f in &mut frames {
                     f.motion = "all".into();
                 }
-                rows.extend(rows_by_motion(
-                    &format!("{proto}, offsets {}", r.name()),
-                    subject,
-                    &frames,
-                ));
+                pooled.extend(rows_by_motion(&proto, subject, &frames));
             }
         }
     }
@@ -860,38 +1116,61 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
         for subject in &subjects {
             let (test_s, train_s): (Vec<&Session>, Vec<&Session>) =
                 sessions.iter().partition(|s| &s.subject == subject);
-            let train_trials: Vec<AnglesTrial> = train_s
+            let with = |set: &[&Session], r: OffsetRemedy| -> Option<Vec<AnglesTrial>> {
+                let mut v = Vec::new();
+                for s in set {
+                    v.extend(s.with_remedy(r)?);
+                }
+                Some(v)
+            };
+            let train_names = train_s
                 .iter()
-                .flat_map(|s| s.with_remedy(cfg.remedy))
+                .map(|s| s.label())
+                .collect::<Vec<_>>()
+                .join(" + ");
+            let mut params: Option<MlsSvrParams> = None;
+            // the searched remedy first, so that the others reuse its hyper-parameters
+            let order: Vec<OffsetRemedy> = std::iter::once(search)
+                .chain(shown.iter().copied().filter(|r| *r != search))
                 .collect();
-            let names: Vec<String> = train_trials
-                .iter()
-                .map(|t| t.path.display().to_string())
-                .collect();
-            let proto = format!(
-                "leave-one-subject-out: {} → {subject}",
-                train_s
+            for r in order {
+                let (Some(train_trials), Some(test)) = (with(&train_s, r), with(&test_s, r)) else {
+                    notes.push(format!(
+                        "leave-one-subject-out → {subject}, offsets {}: not available (a subject without a static trial)",
+                        r.name()
+                    ));
+                    continue;
+                };
+                let names: Vec<String> = train_trials
                     .iter()
-                    .map(|s| s.label())
-                    .collect::<Vec<_>>()
-                    .join(" + ")
-            );
-            let out = train(&train_trials, &names, &cfg.train, progress)?;
-            warn(&mut notes, &proto, &out.model.doc.warnings);
-            super::io::write_bytes(
-                &cfg.out_dir
-                    .join(format!("loso_{}.model.json", super::io::file_safe(subject))),
-                out.model.to_json().as_bytes(),
-            )?;
-            let test: Vec<AnglesTrial> = test_s
-                .iter()
-                .flat_map(|s| s.with_remedy(cfg.remedy))
-                .collect();
-            let frames = predict_all(&out.model, &test)?;
-            for f in &frames {
-                warn(&mut notes, &format!("{proto}: {}", f.trial), &f.warnings);
+                    .map(|t| t.path.display().to_string())
+                    .collect();
+                let proto = format!(
+                    "leave-one-subject-out: {train_names} → {subject}, offsets {}",
+                    r.name()
+                );
+                let tc = match params {
+                    Some(p) => fixed(p),
+                    None => cfg.train.clone(),
+                };
+                let out = train(&train_trials, &names, &tc, progress)?;
+                warn(&mut notes, &proto, &out.model.doc.warnings);
+                if params.is_none() {
+                    params = Some(out.params);
+                    super::io::write_bytes(
+                        &cfg.out_dir
+                            .join(format!("loso_{}.model.json", super::io::file_safe(subject))),
+                        out.model.to_json().as_bytes(),
+                    )?;
+                }
+                let frames = predict_all(&out.model, &test)?;
+                for f in &frames {
+                    warn(&mut notes, &format!("{proto}: {}", f.trial), &f.warnings);
+                }
+                if shown.contains(&r) {
+                    loso.extend(rows_by_motion(&proto, subject, &frames));
+                }
             }
-            loso.extend(rows_by_motion(&proto, subject, &frames));
         }
     }
     lap("leave-one-subject-out", &mut stage_s);
@@ -914,18 +1193,23 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
         ),
         &within,
     ));
+    let offsets_caption = match cfg.remedy {
+        Some(r) => format!("offsets: {}", r.describe()),
+        None => {
+            "every offset remedy side by side (none holds on both subjects: docs/experiment.md)"
+                .into()
+        }
+    };
     tables.push(score_table(
         &format!(
-            "Cross-session (the paper's protocol: first session trains, the next tests), offsets: {}",
-            cfg.remedy.describe()
+            "Cross-session (the paper's protocol: first session trains, the next tests), {offsets_caption}"
         ),
         &cross,
     ));
     if !loso.is_empty() {
         tables.push(score_table(
             &format!(
-                "Leave-one-subject-out: every other subject's sessions train, the subject's own sessions test, offsets: {}",
-                cfg.remedy.describe()
+                "Leave-one-subject-out: every other subject's sessions train, the subject's own sessions test, {offsets_caption}"
             ),
             &loso,
         ));
@@ -933,7 +1217,10 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
     let all_remedies: Vec<AdlRow> = remedies.iter().flat_map(|(_, r)| r.clone()).collect();
     if !all_remedies.is_empty() {
         tables.push(score_table(
-            "Cross-session per offset remedy (all test trials pooled; hyper-parameters of the chosen remedy's grid search)",
+            &format!(
+                "Cross-session per offset remedy (all test trials pooled; hyper-parameters of the grid search on offsets {})",
+                search.name()
+            ),
             &all_remedies,
         ));
     }
@@ -962,7 +1249,13 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
         ));
     }
     lap("report", &mut stage_s);
-    notes.push(format!("offset remedy used: {}", cfg.remedy.describe()));
+    notes.push(match cfg.remedy {
+        Some(r) => format!("offset remedy used: {}", r.describe()),
+        None => format!(
+            "offset remedies: {} side by side (--offsets R shows one)",
+            OffsetRemedy::ALL.map(|r| r.name()).join(", ")
+        ),
+    });
     Ok(AdlOutput {
         sessions,
         within,
