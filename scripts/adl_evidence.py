@@ -8,8 +8,9 @@ subjects side by side and a verdict.
     python3 scripts/adl_evidence.py --full     # the toolbox grid: about half an hour here
 
 Rule (paired, per test trial, the MLS-SVR: the paper's model): an option is beaten on a
-subject when another option has the lower RMSE θ1 + θ2 on at least 80 % of the same test
-trials (4 of 5 here); it "holds" when it is available and unbeaten on both subjects.
+subject when another option has the lower RMSE θ1 + θ2 (by more than 1 mrad) on at least 80 %
+of the same test trials (4 of 5 here); it "holds" when it is available and unbeaten on both
+subjects.
 `centre` is an oracle (it uses the test session's angles) and is shown, never chosen. Nothing
 here is chosen on one subject: a verdict names both.
 """
@@ -30,7 +31,7 @@ USABLE_REMEDIES = ["none", "rest", "static"]
 
 def run(freexo, out, quick, extra):
     cmd = [freexo, "demo", "--data", os.path.join(ROOT, "datasets/adl"), "--markers",
-           "s2m_shoulder", "--motion-map", MAP, "--no-ik", "-o", out] + extra
+           "s2m_shoulder", "--motion-map", MAP, "--no-ik", "--no-gh-alternative", "-o", out] + extra
     if quick:
         cmd.append("--quick")
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
@@ -62,16 +63,26 @@ def within(doc, subject, model="mls_svr"):
     return rows
 
 
+def total(row):
+    """RMSE θ1 + θ2 of a row, rad."""
+    return row["rmse_rad"][0] + row["rmse_rad"][1]
+
+
 def per_trial(row):
     """{trial: RMSE θ1 + θ2} of a row."""
     return {t: e[0] + e[1] for t, e in row["per_trial_rmse_rad"]}
 
 
+# Per-trial differences below this are ties (rad): far below what a girdle angle can be
+# measured to, and e.g. the filter's whole effect here (1e-6 rad).
+TIE_RAD = 1e-3
+
+
 def beats(b, a):
-    """(trials where row b is lower than row a, trials compared)."""
+    """(trials where row b is lower than row a by more than TIE_RAD, trials compared)."""
     pa, pb = per_trial(a), per_trial(b)
     shared = [t for t in pa if t in pb]
-    return sum(pb[t] < pa[t] for t in shared), len(shared)
+    return sum(pb[t] < pa[t] - TIE_RAD for t in shared), len(shared)
 
 
 def verdict(options):
@@ -133,6 +144,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--full", action="store_true", help="the toolbox grid (default: --quick)")
     ap.add_argument("--freexo", default=os.path.join(ROOT, "target/release/freexo"))
+    ap.add_argument("--keep", metavar="DIR", help="keep each run's output under DIR")
     a = ap.parse_args()
     quick = not a.full
     runs = {
@@ -145,8 +157,9 @@ def main():
     }
     docs = {}
     with tempfile.TemporaryDirectory() as tmp:
+        where = a.keep or tmp
         for name, extra in runs.items():
-            docs[name] = run(a.freexo, os.path.join(tmp, name.replace(" ", "_")), quick, extra)
+            docs[name] = run(a.freexo, os.path.join(where, name.replace(" ", "_")), quick, extra)
             print(f"ran: {name}", file=sys.stderr)
     base = docs["base"]["settings"]
     print(f"grid: {base['grid_points']} points, max samples {base['max_samples']}; "
@@ -183,6 +196,34 @@ def main():
           [[f"{gh}, {r}"] + [cell(loso(docs[run_name], r, s)) for s in SUBJECTS]
            for gh, run_name in [("pivot-scapula", "base"), ("acromion", "gh acromion")]
            for r in ["none", "rest"]])
+    # MLS-SVR against the polynomial, the paper's comparison, on the base settings
+    b = docs["base"]
+    rows = []
+
+    def versus(label, m, p):
+        if m is None or p is None:
+            return
+        k, n = beats(m, p)
+        rows.append([label, cell(m), cell(p), f"{k}/{n}" if n > 1 else
+                     ("MLS-SVR" if total(m) < total(p) else "polynomial")])
+
+    for s in SUBJECTS:
+        for r in within(b, s):
+            poly = next(x for x in b["within"] if x["protocol"] == r["protocol"]
+                        and x["model"] == "polynomial")
+            versus(f"{r['protocol']}, touch head", r, poly)
+    for rem in USABLE_REMEDIES + ["centre"]:
+        for s in SUBJECTS:
+            versus(f"cross {s}, offsets {rem}, all trials", pooled(b, rem, s),
+                   pooled(b, rem, s, "polynomial"))
+    for rem in ["none", "rest", "centre"]:
+        for s in SUBJECTS:
+            versus(f"leave-one-subject-out → {s}, offsets {rem}, touch head", loso(b, rem, s),
+                   loso(b, rem, s, model="polynomial"))
+    table("MLS-SVR against the polynomial (RMSE θ1 / θ2, rad; the paper: MLS-SVR 0.0201 / "
+          "0.0125, polynomial 0.0242 / 0.0237 on touch head)",
+          ["protocol", "MLS-SVR", "polynomial", "trials where MLS-SVR is lower (θ1 + θ2, by > 1 mrad)"], rows)
+
     rows = []
     for name in ["base", "gh acromion"]:
         for s in SUBJECTS:

@@ -455,7 +455,8 @@ impl BatchReport {
 /// so distinct inputs always get distinct `rel`s: `a/trial.c3d b/trial.c3d` give
 /// `a/trial.c3d` and `b/trial.c3d`; one directory argument gives paths relative to it, one
 /// file its name. A file reached twice (the same file given twice, or a file inside a
-/// directory also given) is kept once, at its first place.
+/// directory also given) is kept once, at its first place; a symbolic link to a file in
+/// another folder is its own input (the folder names its session).
 pub fn discover(paths: &[PathBuf], accept: impl Fn(&Path) -> bool) -> Result<Vec<Input>> {
     let mut found: Vec<(PathBuf, Input)> = Vec::new();
     for p in paths {
@@ -486,10 +487,24 @@ pub fn discover(paths: &[PathBuf], accept: impl Fn(&Path) -> bool) -> Result<Vec
         found.extend(here.into_iter().map(|i| (base_abs.clone(), i)));
     }
     let root = common_ancestor(found.iter().map(|(b, _)| b.as_path()));
+    // The same place twice: its folder resolved, its own name kept, so that a symbolic link
+    // in another folder (the same recording filed into a second session) stays an input of
+    // its own.
+    let place = |p: &Path| -> PathBuf {
+        match (p.parent(), p.file_name()) {
+            (Some(d), Some(n)) => std::fs::canonicalize(if d.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                d
+            })
+            .map_or_else(|_| p.to_path_buf(), |d| d.join(n)),
+            _ => p.to_path_buf(),
+        }
+    };
     let mut seen = std::collections::HashSet::new();
     Ok(found
         .into_iter()
-        .filter(|(_, i)| seen.insert(std::fs::canonicalize(&i.path).unwrap_or(i.path.clone())))
+        .filter(|(_, i)| seen.insert(place(&i.path)))
         .map(|(base, i)| Input {
             rel: base.strip_prefix(&root).unwrap_or(&base).join(&i.rel),
             path: i.path,
@@ -1035,5 +1050,15 @@ mod tests {
             rels(&[d.join("b"), d.join("b/trial.c3d"), d.join("b/./trial.c3d")]),
             ["deep/x.c3d", "trial.c3d"]
         );
+        // A link in another folder to the same file: an input of its own.
+        #[cfg(unix)]
+        {
+            std::fs::create_dir_all(d.join("c")).unwrap();
+            std::os::unix::fs::symlink(d.join("b/trial.c3d"), d.join("c/trial.c3d")).unwrap();
+            assert_eq!(
+                rels(&[d.join("b"), d.join("c")]),
+                ["b/deep/x.c3d", "b/trial.c3d", "c/trial.c3d"]
+            );
+        }
     }
 }

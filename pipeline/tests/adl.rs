@@ -464,6 +464,7 @@ fn quick_demo(
         ik,
         rest_quantile: freexo_pipeline::experiment::adl::REST_QUANTILE,
         gh_method: None,
+        gh_alternatives: vec![freexo_pipeline::angles::GhMethod::Acromion],
     };
     let res = run_adl(&cfg, &|_, _| {}).unwrap();
     for t in &res.tables {
@@ -560,6 +561,27 @@ fn two_subject_demo_runs_every_protocol() {
     // static (a subject trains or tests without one).
     assert_eq!(res.loso.len(), 3 * 22);
     assert!(res.loso.iter().all(|r| remedy_of(&r.protocol) != "static"));
+    // The GH alternative (acromion regression): its angles written apart, pooled rows per
+    // remedy for both subjects (static for Martin only), GH named in every protocol.
+    let [(alt, alt_rows)] = res.gh_alternatives.as_slice() else {
+        panic!("{:?}", res.gh_alternatives.len())
+    };
+    assert_eq!(*alt, freexo_pipeline::angles::GhMethod::Acromion);
+    assert_eq!(alt_rows.len(), 2 * (4 + 3));
+    assert!(
+        alt_rows
+            .iter()
+            .all(|r| r.protocol.ends_with(", GH acromion") && r.motion == "all")
+    );
+    let alt_file = out
+        .path()
+        .join("angles_acromion/bioptim_exo/F0/F0_tete_05.angles.parquet");
+    let t = AnglesTable::read_parquet(&alt_file).unwrap();
+    assert!(
+        t.meta.methods["gh"].contains("Rab"),
+        "{}",
+        t.meta.methods["gh"]
+    );
     // Every pooled row shows the spread over its test trials.
     for (_, rows) in &res.remedies {
         for r in rows {

@@ -68,6 +68,14 @@ pub struct Args {
     /// scapula pivot fit).
     #[arg(long, value_enum)]
     pub gh: Option<crate::angles::GhMethod>,
+    /// Real recordings: a GH method also run side by side (the angles again, the pooled
+    /// cross-session table per remedy); no GH method holds on both subjects of datasets/adl
+    /// (docs/experiment.md). Repeatable.
+    #[arg(long, value_enum, default_values_t = [crate::angles::GhMethod::Acromion])]
+    pub gh_alternative: Vec<crate::angles::GhMethod>,
+    /// Real recordings: no GH alternative.
+    #[arg(long, conflicts_with = "gh_alternative")]
+    pub no_gh_alternative: bool,
     /// No zero-phase low-pass of the predictions before scoring (default: 15 Hz, as in the
     /// paper).
     #[arg(long)]
@@ -117,6 +125,15 @@ fn run_real(args: &Args, start: Instant) -> anyhow::Result<ExitCode> {
         ik: !args.no_ik,
         rest_quantile: args.rest_quantile,
         gh_method: args.gh,
+        gh_alternatives: if args.no_gh_alternative {
+            vec![]
+        } else {
+            args.gh_alternative
+                .iter()
+                .copied()
+                .filter(|m| Some(*m) != args.gh)
+                .collect()
+        },
     };
     println!(
         "real recordings under {}: preset {}, motion map {}, offsets {}",

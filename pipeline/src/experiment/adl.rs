@@ -135,6 +135,9 @@ pub struct AdlConfig {
     pub rest_quantile: f64,
     /// How GH is obtained (`None`: the preset's choice, [`Preset::gh`]).
     pub gh_method: Option<crate::angles::GhMethod>,
+    /// GH methods also run, side by side: the angles again with each, and the pooled
+    /// cross-session table per remedy (the hyper-parameters of the main grid search).
+    pub gh_alternatives: Vec<crate::angles::GhMethod>,
 }
 
 /// One session's trials and their angles metadata: a (subject, session) of the study.
@@ -706,6 +709,9 @@ pub struct AdlOutput {
     pub loso: Vec<AdlRow>,
     /// Cross-session rows per remedy (fixed hyper-parameters), all remedies.
     pub remedies: Vec<(OffsetRemedy, Vec<AdlRow>)>,
+    /// Per alternative GH method ([`AdlConfig::gh_alternatives`]): the pooled cross-session
+    /// rows of every remedy.
+    pub gh_alternatives: Vec<(crate::angles::GhMethod, Vec<AdlRow>)>,
     /// Offset analysis per session.
     pub offsets: Vec<SessionOffsets>,
     /// Tables, in print order.
@@ -758,6 +764,11 @@ impl AdlOutput {
             "cross": self.cross,
             "leave_one_subject_out": self.loso,
             "remedies": remedies,
+            "gh_alternatives": self
+                .gh_alternatives
+                .iter()
+                .map(|(m, rows)| serde_json::json!({"gh_method": m, "rows": rows}))
+                .collect::<Vec<_>>(),
             "notes": self.notes,
         });
         serde_json::to_string_pretty(&doc).unwrap_or_default()
@@ -785,17 +796,17 @@ fn warn(notes: &mut Vec<String>, context: &str, warnings: &[String]) {
     }
 }
 
-/// Runs the experiment (see the module docs). `progress` reports the grid searches.
-pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<AdlOutput> {
-    let mut stage_s = Vec::new();
-    let mut clock = Instant::now();
-    let mut lap = |name: &str, stage_s: &mut Vec<(String, f64)>| {
-        stage_s.push((name.to_string(), clock.elapsed().as_secs_f64()));
-        clock = Instant::now();
-    };
-    let mut notes = Vec::new();
+/// The angles stage on `cfg.data` with `gh_method` (`None`: the preset's), written under
+/// `angles_dir`, grouped into the study's sessions (sorted by subject, then name; trials the
+/// motion map names), each with its static posture; notes (failures, unmapped trials, the
+/// stage's warnings) appended to `notes`.
+fn load_sessions(
+    cfg: &AdlConfig,
+    gh_method: Option<crate::angles::GhMethod>,
+    angles_dir: &Path,
+    notes: &mut Vec<String>,
+) -> Result<Vec<Session>> {
     let side = Side::Right;
-    // 1. angles, one Oc and one GH pivot per session (folder)
     let inputs = batch::discover(
         std::slice::from_ref(&cfg.data),
         crate::commands::convert::looks_like_mocap,
@@ -808,14 +819,13 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
             reason: "no mocap files (C3D, CSV, TRC, TSV) found".into(),
         });
     }
-    let angles_dir = cfg.out_dir.join("angles");
-    let bcfg = BatchConfig::new("angles", angles_dir).progress(Progress::Quiet);
+    let bcfg = BatchConfig::new("angles", angles_dir.to_path_buf()).progress(Progress::Quiet);
     let roles = MarkerRoles::from_preset(&cfg.preset, side);
     let base = AnglesOptions {
         side,
         motion_map: cfg.motion_map.clone(),
-        gh_method: cfg.gh_method.unwrap_or_default(),
-        gh_preferred: match cfg.gh_method {
+        gh_method: gh_method.unwrap_or_default(),
+        gh_preferred: match gh_method {
             None => crate::commands::angles::preset_gh(&cfg.preset)?,
             Some(_) => None,
         },
@@ -842,7 +852,7 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
     // (subject, session, trial, source) of the static calibration trials
     let mut statics: Vec<(String, String, String, PathBuf)> = Vec::new();
     for (inp, f) in inputs.iter().zip(&report.files) {
-        warn(&mut notes, &inp.path.display().to_string(), &f.warnings);
+        warn(notes, &inp.path.display().to_string(), &f.warnings);
         let Some(out) = f.outputs.first() else {
             notes.push(format!(
                 "angles failed for {}: {}",
@@ -937,6 +947,22 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
             unmapped.join(", ")
         ));
     }
+    Ok(sessions)
+}
+
+/// Runs the experiment (see the module docs). `progress` reports the grid searches.
+pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<AdlOutput> {
+    let mut stage_s = Vec::new();
+    let mut clock = Instant::now();
+    let mut lap = |name: &str, stage_s: &mut Vec<(String, f64)>| {
+        stage_s.push((name.to_string(), clock.elapsed().as_secs_f64()));
+        clock = Instant::now();
+    };
+    let mut notes = Vec::new();
+    let side = Side::Right;
+    // 1. angles, one Oc and one GH pivot per session (folder)
+    let roles = MarkerRoles::from_preset(&cfg.preset, side);
+    let sessions = load_sessions(cfg, cfg.gh_method, &cfg.out_dir.join("angles"), &mut notes)?;
     let subjects: Vec<String> = sessions.iter().fold(Vec::new(), |mut v, s| {
         if !v.contains(&s.subject) {
             v.push(s.subject.clone());
@@ -1018,6 +1044,8 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
     let mut cross = Vec::new();
     let mut remedies: Vec<(OffsetRemedy, Vec<AdlRow>)> =
         OffsetRemedy::ALL.iter().map(|r| (*r, Vec::new())).collect();
+    // the hyper-parameters of each subject's cross-session search, for the GH alternatives
+    let mut cross_params: Vec<(String, MlsSvrParams)> = Vec::new();
     let fixed = |params: MlsSvrParams| TrainConfig {
         fixed: Some(params),
         ..cfg.train.clone()
@@ -1051,6 +1079,7 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
             &searched.model.doc.warnings,
         );
         let params: MlsSvrParams = searched.params;
+        cross_params.push((subject.clone(), params));
         super::io::write_bytes(
             &cfg.out_dir.join(format!(
                 "cross_{}.model.json",
@@ -1175,6 +1204,69 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
     }
     lap("leave-one-subject-out", &mut stage_s);
 
+    // 3c. the GH alternatives: the angles again with each method, the pooled cross-session
+    // rows per remedy with each subject's hyper-parameters from above
+    let mut gh_alternatives = Vec::new();
+    for &alt in &cfg.gh_alternatives {
+        let name = crate::angles::gh_method_name(alt);
+        let dir = cfg
+            .out_dir
+            .join(format!("angles_{}", name.replace('-', "_")));
+        let mut alt_notes = Vec::new();
+        let alt_sessions = load_sessions(cfg, Some(alt), &dir, &mut alt_notes)?;
+        let n_warn = alt_notes
+            .iter()
+            .filter(|n| n.starts_with("warning: "))
+            .count();
+        notes.extend(
+            alt_notes
+                .into_iter()
+                .filter(|n| !n.starts_with("warning: ") && !n.starts_with("not used ("))
+                .map(|n| format!("GH {name}: {n}")),
+        );
+        notes.push(format!(
+            "GH {name}: {n_warn} warnings of its angles stage, in {} (angles-report.json)",
+            dir.display()
+        ));
+        let mut rows = Vec::new();
+        for (subject, params) in &cross_params {
+            let own: Vec<&Session> = alt_sessions
+                .iter()
+                .filter(|s| &s.subject == subject)
+                .collect();
+            let [a, others @ ..] = own.as_slice() else {
+                continue;
+            };
+            let names: Vec<String> = a
+                .trials
+                .iter()
+                .map(|t| t.path.display().to_string())
+                .collect();
+            for r in OffsetRemedy::ALL {
+                let Some(tt) = a.with_remedy(r) else { continue };
+                let m = train(&tt, &names, &fixed(*params), progress)?;
+                for b in others {
+                    let Some(test) = b.with_remedy(r) else {
+                        continue;
+                    };
+                    let proto = format!(
+                        "cross {subject} {}→{}, offsets {}, GH {name}",
+                        a.name,
+                        b.name,
+                        r.name()
+                    );
+                    let mut frames = predict_all(&m.model, &test)?;
+                    for f in &mut frames {
+                        f.motion = "all".into();
+                    }
+                    rows.extend(rows_by_motion(&proto, subject, &frames));
+                }
+            }
+        }
+        gh_alternatives.push((alt, rows));
+    }
+    lap("GH alternatives", &mut stage_s);
+
     // 4. offsets
     let mut offsets = Vec::new();
     for s in &sessions {
@@ -1224,6 +1316,23 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
             &all_remedies,
         ));
     }
+    let main_gh = sessions
+        .iter()
+        .flat_map(|s| s.meta.first())
+        .find_map(|m| m.methods.get("gh_choice").cloned())
+        .map(|c| c.split(':').next().unwrap_or_default().to_string())
+        .unwrap_or_else(|| "as chosen".into());
+    for (alt, rows) in &gh_alternatives {
+        if !rows.is_empty() {
+            tables.push(score_table(
+                &format!(
+                    "Cross-session per offset remedy with GH from {} (all test trials pooled; the hyper-parameters above). The tables above: GH {main_gh}",
+                    crate::angles::gh_method_name(*alt)
+                ),
+                rows,
+            ));
+        }
+    }
     let mut ik_summaries = Vec::new();
     if !ik_runs.is_empty() {
         let s = ik_summarise(&ik_runs, "within-session models", vec![]);
@@ -1262,6 +1371,7 @@ pub fn run_adl(cfg: &AdlConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
         cross,
         loso,
         remedies,
+        gh_alternatives,
         offsets,
         tables,
         notes,
