@@ -705,3 +705,51 @@ fn study_folders_are_selected_by_subject_and_session() {
         "{e}"
     );
 }
+
+/// A functional trial named by the map (`dynamique=functional`) is pooled into the GH pivot and
+/// Oc fits of each session of its subject, and of no other subject's; no protocol uses it. On
+/// Martin it brings the two sessions' GH (scapula frame) together: 2.6 mm apart, 10.4 mm
+/// without it (docs/experiment.md, "Calibration trials").
+#[test]
+fn a_functional_trial_is_pooled_into_each_session_of_its_subject() {
+    let out = tempfile::tempdir().unwrap();
+    let map = format!("{MAP},statique=static,dynamique=functional");
+    let res = quick_demo(both_subjects(), out.path(), false, &map, None);
+    assert!(
+        res.notes.iter().any(|n| n
+            == "functional trial Martin/martin_dynamique pooled into the GH pivot and Oc fits of Martin/f3, Martin/f6"),
+        "{:?}",
+        res.notes
+    );
+    assert!(
+        !res.notes.iter().any(|n| n.starts_with("not used (")),
+        "{:?}",
+        res.notes
+    );
+    let mut centres = Vec::new();
+    for s in &res.sessions {
+        assert!(
+            s.trials.iter().all(|t| t.motion != "functional"),
+            "{}",
+            s.label()
+        );
+        let pivot = s.meta[0].gh_pivot.as_ref().unwrap();
+        let pooled = pivot.trials.iter().any(|t| t == "martin_dynamique");
+        assert_eq!(
+            pooled,
+            s.subject == "Martin",
+            "{}: {:?}",
+            s.label(),
+            pivot.trials
+        );
+        if s.subject == "Martin" {
+            centres.push(nalgebra::Vector3::from(pivot.centre_local_m));
+        }
+    }
+    let apart = (centres[0] - centres[1]).norm();
+    println!(
+        "Martin f3 / f6 GH in the scapula frame {:.1} mm apart",
+        apart * 1e3
+    );
+    assert!(apart < 0.005, "{apart}");
+}

@@ -107,6 +107,11 @@ pub const REST_QUANTILE: f64 = 0.05;
 /// protocol trains or tests on it; [`OffsetRemedy::Static`] reads its posture.
 pub const STATIC_MOTION: &str = "static";
 
+/// The motion a motion map gives a functional (range-of-motion) trial (e.g.
+/// `dynamique=functional`): no protocol trains or tests on it; it is pooled into the GH pivot
+/// and `Oc` fits of every session of its subject.
+pub const FUNCTIONAL_MOTION: &str = "functional";
+
 /// Settings of the real-data experiment.
 #[derive(Debug, Clone)]
 pub struct AdlConfig {
@@ -839,64 +844,125 @@ fn load_sessions(
             reason: "a quantile in (0, 1)".into(),
         });
     }
-    let report = crate::commands::angles::run_inputs(
-        &bcfg,
-        &inputs,
-        &Default::default(),
-        Some(&cfg.preset),
-        &base,
-    );
-    report.write_json(&bcfg)?;
-    let mut sessions: Vec<Session> = Vec::new();
-    let mut unmapped: Vec<String> = Vec::new();
-    // (subject, session, trial, source) of the static calibration trials
-    let mut statics: Vec<(String, String, String, PathBuf)> = Vec::new();
-    for (inp, f) in inputs.iter().zip(&report.files) {
-        warn(notes, &inp.path.display().to_string(), &f.warnings);
-        let Some(out) = f.outputs.first() else {
-            notes.push(format!(
-                "angles failed for {}: {}",
-                inp.path.display(),
-                f.message
-            ));
-            continue;
-        };
-        let table = AnglesTable::read_parquet(out)?;
-        let mut trial = AnglesTrial::read(out)?;
-        if let Some(m) = &cfg.motion_map
-            && !m.apply(std::slice::from_mut(&mut trial)).is_empty()
-        {
-            // Not an ADL of the map (a static or functional calibration trial, say): its
-            // angles are written, but no protocol trains or tests on it.
-            unmapped.push(format!("{}/{}", table.meta.subject, trial.trial));
-            continue;
-        }
-        let (subject, name) = (table.meta.subject.clone(), table.meta.session.clone());
-        if trial.motion == STATIC_MOTION {
-            statics.push((subject, name, trial.trial.clone(), inp.path.clone()));
-            continue;
-        }
-        let s = match sessions
-            .iter_mut()
-            .position(|s| s.subject == subject && s.name == name)
-        {
-            Some(i) => &mut sessions[i],
-            None => {
-                sessions.push(Session {
-                    subject,
-                    name,
-                    trials: vec![],
-                    meta: vec![],
-                    sources: vec![],
-                    static_posture: None,
-                    rest_quantile: cfg.rest_quantile,
-                });
-                sessions.last_mut().expect("just pushed")
+    // A functional trial (the map names it `functional`) is pooled into the GH pivot and Oc
+    // fits of every other session of its subject: a copy of it in each session's folder under
+    // OUT/functional/, and the angles stage once more.
+    let mut inputs = inputs;
+    let first_note = notes.len();
+    let mut staged = false;
+    let mut sessions: Vec<Session>;
+    let mut unmapped: Vec<String>;
+    // (subject, session, trial, source) of the static and the functional calibration trials
+    let mut statics: Vec<(String, String, String, PathBuf)>;
+    let mut functionals: Vec<(String, String, String, PathBuf)>;
+    loop {
+        let report = crate::commands::angles::run_inputs(
+            &bcfg,
+            &inputs,
+            &Default::default(),
+            Some(&cfg.preset),
+            &base,
+        );
+        report.write_json(&bcfg)?;
+        sessions = Vec::new();
+        unmapped = Vec::new();
+        statics = Vec::new();
+        functionals = Vec::new();
+        for (inp, f) in inputs.iter().zip(&report.files) {
+            warn(notes, &inp.path.display().to_string(), &f.warnings);
+            let Some(out) = f.outputs.first() else {
+                notes.push(format!(
+                    "angles failed for {}: {}",
+                    inp.path.display(),
+                    f.message
+                ));
+                continue;
+            };
+            let table = AnglesTable::read_parquet(out)?;
+            let mut trial = AnglesTrial::read(out)?;
+            if let Some(m) = &cfg.motion_map
+                && !m.apply(std::slice::from_mut(&mut trial)).is_empty()
+            {
+                // Not an ADL of the map (a static or functional calibration trial, say): its
+                // angles are written, but no protocol trains or tests on it.
+                unmapped.push(format!("{}/{}", table.meta.subject, trial.trial));
+                continue;
             }
-        };
-        s.trials.push(trial);
-        s.meta.push(table.meta);
-        s.sources.push(inp.path.clone());
+            let (subject, name) = (table.meta.subject.clone(), table.meta.session.clone());
+            if trial.motion == STATIC_MOTION {
+                statics.push((subject, name, trial.trial.clone(), inp.path.clone()));
+                continue;
+            }
+            if trial.motion == FUNCTIONAL_MOTION {
+                functionals.push((subject, name, trial.trial.clone(), inp.path.clone()));
+                continue;
+            }
+            let s = match sessions
+                .iter_mut()
+                .position(|s| s.subject == subject && s.name == name)
+            {
+                Some(i) => &mut sessions[i],
+                None => {
+                    sessions.push(Session {
+                        subject,
+                        name,
+                        trials: vec![],
+                        meta: vec![],
+                        sources: vec![],
+                        static_posture: None,
+                        rest_quantile: cfg.rest_quantile,
+                    });
+                    sessions.last_mut().expect("just pushed")
+                }
+            };
+            s.trials.push(trial);
+            s.meta.push(table.meta);
+            s.sources.push(inp.path.clone());
+        }
+        if staged || functionals.is_empty() {
+            break;
+        }
+        for (subject, from, _, src) in &functionals {
+            for s in sessions
+                .iter()
+                .filter(|s| &s.subject == subject && &s.name != from)
+            {
+                let name = src.file_name().map(PathBuf::from).unwrap_or_default();
+                let rel = PathBuf::from("functional")
+                    .join(super::io::file_safe(subject))
+                    .join(&s.name)
+                    .join(&name);
+                let dst = cfg.out_dir.join(&rel);
+                let bytes = std::fs::read(src).map_err(|e| Error::Io {
+                    path: src.clone(),
+                    source: e,
+                })?;
+                batch::write_bytes(&dst, &bytes)?;
+                inputs.push(batch::Input { path: dst, rel });
+            }
+        }
+        notes.truncate(first_note);
+        staged = true;
+    }
+    for (subject, _, trial, _) in functionals
+        .iter()
+        .filter(|f| !f.3.starts_with(cfg.out_dir.join("functional")))
+    {
+        let into: Vec<String> = functionals
+            .iter()
+            .filter(|g| {
+                &g.0 == subject && &g.2 == trial && g.3.starts_with(cfg.out_dir.join("functional"))
+            })
+            .map(|g| format!("{subject}/{}", g.1))
+            .collect();
+        notes.push(format!(
+            "functional trial {subject}/{trial} pooled into the GH pivot and Oc fits of {}",
+            if into.is_empty() {
+                "no other session".to_string()
+            } else {
+                into.join(", ")
+            }
+        ));
     }
     sessions.sort_by(|a, b| (&a.subject, &a.name).cmp(&(&b.subject, &b.name)));
     // The static posture of each session: its own static trials, else its subject's.
