@@ -172,6 +172,17 @@ impl Session {
         format!("{}/{}", self.subject, self.name)
     }
 
+    /// The angles metadata of its first trial (the session's `Oc` and GH pivot are shared by
+    /// all); an error for a session without trials.
+    pub fn first_meta(&self) -> Result<&AnglesMeta> {
+        self.meta.first().ok_or_else(|| Error::Malformed {
+            path: self.label().into(),
+            field: "trials".into(),
+            value: "0".into(),
+            reason: "a session without trials".into(),
+        })
+    }
+
     /// All finite (φpo, φed, φpr) of the session.
     fn samples(&self) -> Vec<[f64; 3]> {
         self.trials
@@ -481,12 +492,7 @@ fn med3(v: &[Vector3<f64>]) -> [f64; 3] {
 
 /// Measures a session's offsets from its recordings (re-read) and angles metadata.
 pub fn session_offsets(s: &Session, roles: &MarkerRoles, side: Side) -> Result<SessionOffsets> {
-    let meta = s.meta.first().ok_or_else(|| Error::Malformed {
-        path: s.label().into(),
-        field: "trials".into(),
-        value: "0".into(),
-        reason: "a session without trials".into(),
-    })?;
+    let meta = s.first_meta()?;
     let oc = &meta.oc;
     let pivot: Option<&GhPivot> = meta.gh_pivot.as_ref();
     let mut dist: [Vec<f64>; 7] = Default::default();
@@ -582,12 +588,7 @@ pub fn static_posture_rad(
     s: &Session,
     opts: &AnglesOptions,
 ) -> Result<[f64; 2]> {
-    let meta = s.meta.first().ok_or_else(|| Error::Malformed {
-        path: s.label().into(),
-        field: "trials".into(),
-        value: "0".into(),
-        reason: "a session without trials".into(),
-    })?;
+    let meta = s.first_meta()?;
     let oc = Vector3::from(meta.oc.oc_m);
     let (mut ed, mut pr) = (Vec::new(), Vec::new());
     for src in statics {
