@@ -178,6 +178,16 @@ fn a_take_with_a_moved_marker_is_named() {
         println!("SKIP (second subject): {} not present", martin.display());
     }
     for t in &clean {
+        // no clean take fails the pivot's anatomy and residual gate either
+        assert!(
+            !t.meta
+                .warnings
+                .iter()
+                .any(|w| w.contains("pivot fit implausible")),
+            "{}: {:?}",
+            t.meta.trial,
+            t.meta.warnings
+        );
         assert!(
             disagree(t).is_empty(),
             "{}: {:?}",
@@ -222,6 +232,15 @@ fn a_take_with_a_moved_marker_is_named() {
         assert!(w[0].contains("F3_tete_01 ("), "{}", w[0]);
     }
     let p = moved[0].meta.gh_pivot.as_ref().unwrap();
+    println!(
+        "moved F3: pooled pivot radius {:.1} mm, RMS {:.1} mm; warnings {:?}",
+        p.fit.radius_m * 1e3,
+        p.fit.rms_residual_m * 1e3,
+        moved[0].meta.warnings
+    );
+    // The whole fit absorbs the moved take (RMS 8.1 mm, under its 10 mm gate): only the take
+    // gate sees it.
+    assert!(p.fit.rms_residual_m < freexo_pipeline::angles::GH_PIVOT_MAX_RMS_M);
     for k in &p.takes {
         println!(
             "{}: RMS about the others {:.1} mm, about the pooled fit {:.1} mm",

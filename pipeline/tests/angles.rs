@@ -172,6 +172,19 @@ fn real_isb_trials_end_to_end() {
             "po {lo} {hi}"
         );
         assert!(oc.r_cs_m > 0.03 && oc.r_cs_m < 0.4, "r_cs {}", oc.r_cs_m);
+        // The Oc gate on real files: the pooled fit passes coverage (0.059) and residual
+        // (1.4 mm) but lies 125 mm from SC, which no girdle centre does: rejected, SC used,
+        // and said so.
+        assert_eq!(oc.source, freexo_core::human::OcSource::ScFallback);
+        assert!(
+            a.meta
+                .warnings
+                .iter()
+                .any(|w| w.starts_with("Oc: sphere fit rejected (|Oc − SC| 0.12")
+                    && w.ends_with("> 0.04 m), SC used")),
+            "{:?}",
+            a.meta.warnings
+        );
     }
     assert_eq!(
         tables[0].meta.oc.oc_m, tables[1].meta.oc.oc_m,
