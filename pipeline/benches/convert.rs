@@ -120,7 +120,7 @@ fn config(out: &Path, jobs: usize) -> Config {
         fsync: false,
         motive_up: Default::default(),
         zstd_level: 3,
-        max_failed: Default::default(),
+        failures: Default::default(),
     })
     .unwrap()
 }

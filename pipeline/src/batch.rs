@@ -258,6 +258,37 @@ impl Default for MaxFailed {
     }
 }
 
+/// `--max-failed N|P%`, shared by `freexo convert` and `freexo angles` (flattened into their
+/// arguments): how many files may fail before the exit code says so.
+#[derive(Debug, Clone, Copy, Default)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
+pub struct MaxFailedArg {
+    /// How many files may fail before the exit code says so (3): a count (`4`) or a
+    /// percentage of the inputs (`5%`). Default 0: any failed file exits 3. The failed files
+    /// are in the summary and the report either way (docs/convert.md#exit-status).
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            value_name = "N|P%",
+            default_value = "0",
+            allow_hyphen_values = true
+        )
+    )]
+    pub max_failed: MaxFailed,
+}
+
+impl MaxFailedArg {
+    /// The end of a batch command: prints the verdict on `report` (stderr) when the limit is
+    /// exceeded, and returns the process exit code ([`BatchReport::exit_code`]).
+    pub fn finish(&self, report: &BatchReport) -> u8 {
+        if let Some(verdict) = report.verdict(self.max_failed) {
+            eprintln!("{verdict}");
+        }
+        report.exit_code(self.max_failed)
+    }
+}
+
 impl MaxFailed {
     /// Whether `failed` failed files among `inputs` (the files the batch handled) are
     /// within the tolerance: `failed ≤ N`, or `failed ≤ P/100 × inputs`.

@@ -25,7 +25,7 @@ fn args(inputs: Vec<PathBuf>, out: &Path) -> Args {
         fsync: false,
         motive_up: Default::default(),
         zstd_level: 3,
-        max_failed: MaxFailed::default(),
+        failures: Default::default(),
     }
 }
 

@@ -68,16 +68,9 @@ pub struct Args {
     /// No progress output.
     #[arg(short, long)]
     pub quiet: bool,
-    /// How many files may fail before the exit code says so (3): a count (`4`) or a
-    /// percentage of the inputs (`5%`). Default 0: any failed file exits 3. The failed files
-    /// are in the summary and the report either way (docs/convert.md#exit-status; `freexo convert`'s rule).
-    #[arg(
-        long,
-        value_name = "N|P%",
-        default_value = "0",
-        allow_hyphen_values = true
-    )]
-    pub max_failed: batch::MaxFailed,
+    /// `--max-failed N|P%`: how many files may fail before the exit code says so.
+    #[command(flatten)]
+    pub failures: batch::MaxFailedArg,
 }
 
 /// Parses `x,y,z` (metres).
@@ -161,10 +154,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let report = run_inputs(&cfg, &inputs, &read, preset.as_ref(), &base);
     eprint!("{}", report.summary_table());
     report.write_json(&cfg)?;
-    if let Some(verdict) = report.verdict(args.max_failed) {
-        eprintln!("{verdict}");
-    }
-    Ok(ExitCode::from(report.exit_code(args.max_failed)))
+    Ok(ExitCode::from(args.failures.finish(&report)))
 }
 
 /// The stage on discovered inputs: read all (in parallel), compute per session, write per

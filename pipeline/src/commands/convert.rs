@@ -74,16 +74,9 @@ pub struct Args {
     #[arg(long, value_name = "LEVEL", default_value_t = 3,
           value_parser = clap::value_parser!(i32).range(1..=22))]
     pub zstd_level: i32,
-    /// How many files may fail before the exit code says so (3): a count (`4`) or a
-    /// percentage of the inputs (`5%`). Default 0: any failed file exits 3. The failed files
-    /// are in the summary and the report either way (docs/convert.md#exit-status).
-    #[arg(
-        long,
-        value_name = "N|P%",
-        default_value = "0",
-        allow_hyphen_values = true
-    )]
-    pub max_failed: batch::MaxFailed,
+    /// `--max-failed N|P%`: how many files may fail before the exit code says so.
+    #[command(flatten)]
+    pub failures: batch::MaxFailedArg,
 }
 
 /// A validated convert configuration.
@@ -394,8 +387,5 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let report = convert(&cfg, &args.inputs)?;
     eprint!("{}", report.summary_table());
     eprintln!("report: {}", cfg.batch.report_path().display());
-    if let Some(verdict) = report.verdict(args.max_failed) {
-        eprintln!("{verdict}");
-    }
-    Ok(ExitCode::from(report.exit_code(args.max_failed)))
+    Ok(ExitCode::from(args.failures.finish(&report)))
 }
