@@ -15,6 +15,16 @@ fn shared_real() -> PathBuf {
     ws().join("../shared/datasets/real")
 }
 
+/// `rel` under `../shared/datasets/real`, or `None` (with a printed SKIP) when it is absent.
+fn shared_file(rel: &str) -> Option<PathBuf> {
+    let p = shared_real().join(rel);
+    if !p.exists() {
+        println!("SKIP: {} absent", p.display());
+        return None;
+    }
+    Some(p)
+}
+
 fn fixture_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/c3d")
 }
@@ -295,11 +305,9 @@ fn committed_files_match_ezc3d() {
 
 #[test]
 fn shared_files_match_ezc3d() {
-    let root = shared_real();
-    if !root.exists() {
-        println!("SKIP: {} absent", root.display());
+    let Some(root) = shared_file("") else {
         return;
-    }
+    };
     let n = compare_all(&root);
     println!("read {n} C3D files from {}", root.display());
     assert!(n >= 17, "only {n} shared files compared");
@@ -307,11 +315,9 @@ fn shared_files_match_ezc3d() {
 
 #[test]
 fn golfswing_is_rejected_with_a_clear_error() {
-    let path = shared_real().join("c3d.org/sample13/golfswing.c3d");
-    if !path.exists() {
-        println!("SKIP: {} absent", path.display());
+    let Some(path) = shared_file("c3d.org/sample13/golfswing.c3d") else {
         return;
-    }
+    };
     let msg = c3d::read(&path).unwrap_err().to_string();
     assert!(
         msg.contains("golfswing.c3d") && msg.contains("ANALOG:OFFSET"),
@@ -1107,11 +1113,9 @@ fn truncated_and_foreign_files_say_what_rules_them_out_with_byte_offsets() {
 /// c3d.org's SGI sample holds two truncated parameters whose names are binary.
 #[test]
 fn truncated_parameter_names_are_shown_escaped() {
-    let p = shared_real().join("c3d.org/sample02/sgi_real.c3d");
-    if !p.is_file() {
-        eprintln!("SKIP: {} not present", p.display());
+    let Some(p) = shared_file("c3d.org/sample02/sgi_real.c3d") else {
         return;
-    }
+    };
     let rec = c3d::read(&p).unwrap();
     let w: Vec<&String> = rec
         .warnings

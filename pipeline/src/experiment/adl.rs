@@ -945,15 +945,15 @@ fn load_sessions(
         notes.truncate(first_note);
         staged = true;
     }
-    for (subject, _, trial, _) in functionals
+    // one note per functional trial, naming the sessions its copies joined
+    let staged_dir = cfg.out_dir.join("functional");
+    let (copies, originals): (Vec<_>, Vec<_>) = functionals
         .iter()
-        .filter(|f| !f.3.starts_with(cfg.out_dir.join("functional")))
-    {
-        let into: Vec<String> = functionals
+        .partition(|f| f.3.starts_with(&staged_dir));
+    for (subject, _, trial, _) in originals {
+        let into: Vec<String> = copies
             .iter()
-            .filter(|g| {
-                &g.0 == subject && &g.2 == trial && g.3.starts_with(cfg.out_dir.join("functional"))
-            })
+            .filter(|g| &g.0 == subject && &g.2 == trial)
             .map(|g| format!("{subject}/{}", g.1))
             .collect();
         notes.push(format!(
