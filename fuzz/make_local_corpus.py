@@ -52,7 +52,7 @@ def text_head(b):
 
 
 def target_of(b):
-    """The reader target of a file, by content (the rules of pipeline/src/sniff.rs)."""
+    """The reader target of a file, by content (the rules of io/src/sniff.rs)."""
     body = b[3:] if b.startswith(b"\xef\xbb\xbf") else b
     first = next((l.strip() for l in body[:4096].decode("utf-8", "replace").splitlines() if l.strip()), "")
     if len(b) >= 2 and b[1] == 0x50 and not all(c in b"\t\n\r" or 0x20 <= c <= 0x7E for c in b[:16]):

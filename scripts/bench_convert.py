@@ -34,7 +34,7 @@ import pyarrow.parquet as pq
 PER_METRE = {"mm": 1000.0, "cm": 100.0, "m": 1.0}
 
 
-# The same encoding choices as freexo (pipeline/src/parquet_io.rs): a dictionary only on the
+# The same encoding choices as freexo (io/src/parquet_io.rs): a dictionary only on the
 # low-cardinality columns, no min/max statistics on the label columns.
 DICTIONARY = ["frame", "time_s", "marker", "sample", "channel", "unit"]
 NO_STATISTICS = ["marker", "channel", "unit"]

@@ -89,9 +89,9 @@ cargo fetch --locked --quiet
 
 # The Python package: a wheel per source state (every tracked file the crate builds from).
 wheel_stamp=.venv/.freexo-wheel.sha256
-wheel_want=$( { sha256sum Cargo.toml Cargo.lock; find core/src pipeline/src python -type f \
+wheel_want=$( { sha256sum Cargo.toml Cargo.lock; find core/src io/src io/presets study/src python -type f \
   \( -name '*.rs' -o -name '*.toml' -o -name '*.py' -o -name '*.pyi' -o -name 'py.typed' \) \
-  -print0 | sort -z | xargs -0 sha256sum; sha256sum core/Cargo.toml pipeline/Cargo.toml; } \
+  -print0 | sort -z | xargs -0 sha256sum; sha256sum core/Cargo.toml io/Cargo.toml study/Cargo.toml; } \
   | sha256sum | cut -d' ' -f1)
 if [ "$(cat "$wheel_stamp" 2>/dev/null)" != "$wheel_want" ] \
    || ! .venv/bin/python -c "import freexo" >/dev/null 2>&1; then

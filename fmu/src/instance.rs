@@ -14,56 +14,19 @@
 //! - the inputs set before `do_step` are held for all its ticks (zero-order hold); what the
 //!   model does in a tick, and with invalid inputs, is the model's ([`Model::step`]).
 
-use std::fmt;
 use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
+use crate::log::{Log, LogKind, Status, fail};
 use crate::model::{Model, Spec};
-use crate::vars::{Causality, Kind, Start, TICK_S, Variable, Vr, lookup};
+use crate::values::Values;
+use crate::vars::{Causality, Kind, TICK_S, Variable, Vr, lookup};
 
 /// Relative tolerance (in ticks) on `h / 1 ms` being an integer.
 pub const STEP_REL_TOL: f64 = 1e-6;
 /// Tolerance on the communication point against the instance's time, s.
 pub const TIME_TOL_S: f64 = 1e-6 * TICK_S;
-
-/// Status of a model call, before conversion to an FMI status.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Status {
-    /// Done.
-    Ok,
-    /// Done, with a warning logged.
-    Warning,
-    /// Not done; an error was logged.
-    Error,
-}
-
-/// What kind of message a model call logs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum LogKind {
-    /// Lifecycle event.
-    Event,
-    /// Warning (the call returns [`Status::Warning`]).
-    Warning,
-    /// Error (the call returns [`Status::Error`]).
-    Error,
-}
-
-/// Sink for the model's log messages (the FFI layer forwards them to the importer's logger).
-///
-/// A message comes unformatted, as `format_args!(…)`: the sink formats it only when its kind is
-/// enabled, so a disabled category costs no formatting and no allocation (the steady-state
-/// cycle must not touch the heap; docs/fmu.md, "Hard real time").
-pub trait Log {
-    /// Logs one message.
-    fn log(&self, kind: LogKind, message: fmt::Arguments<'_>);
-}
-
-/// Logs an error and returns [`Status::Error`].
-pub fn fail(log: &dyn Log, message: impl fmt::Display) -> Status {
-    log.log(LogKind::Error, format_args!("{message}"));
-    Status::Error
-}
 
 /// Whether parameters may still be set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -72,134 +35,6 @@ pub enum Phase {
     Configuring,
     /// After initialisation: parameters frozen, engine built.
     Running,
-}
-
-/// Storage of every variable's current value, indexed by value reference (each vector has one
-/// slot per table row; only the slots of the row's kind are used). The accessors take value
-/// references of the model's own table (a wrong one panics: a bug of the model, caught at the
-/// FFI boundary); the importer's value references are checked before they get here.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Values {
-    /// Reals as IEEE bit patterns, so that a serialised state keeps NaN and ±inf (JSON has
-    /// neither) and every value bit-exactly.
-    #[serde(with = "f64_bits")]
-    real: Vec<f64>,
-    integer: Vec<i32>,
-    boolean: Vec<bool>,
-    string: Vec<String>,
-}
-
-mod f64_bits {
-    use serde::{Deserialize, Deserializer, Serialize, Serializer};
-
-    pub fn serialize<S: Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
-        v.iter()
-            .map(|x| x.to_bits())
-            .collect::<Vec<u64>>()
-            .serialize(s)
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
-        Ok(Vec::<u64>::deserialize(d)?
-            .into_iter()
-            .map(f64::from_bits)
-            .collect())
-    }
-}
-
-impl Values {
-    /// The start values of `table`.
-    pub fn start(table: &[Variable]) -> Self {
-        let mut v = Values {
-            real: vec![0.0; table.len()],
-            integer: vec![0; table.len()],
-            boolean: vec![false; table.len()],
-            string: vec![String::new(); table.len()],
-        };
-        for row in table {
-            let i = row.vr as usize;
-            match &row.start {
-                Start::Real(x) => v.real[i] = *x,
-                Start::Integer(x) => v.integer[i] = *x,
-                Start::Boolean(x) => v.boolean[i] = *x,
-                Start::String(x) => v.string[i] = (*x).to_string(),
-            }
-        }
-        v
-    }
-
-    /// Number of table rows the storage holds.
-    pub fn len(&self) -> usize {
-        self.real.len()
-    }
-
-    /// Whether the storage holds no row.
-    pub fn is_empty(&self) -> bool {
-        self.real.is_empty()
-    }
-
-    /// A Real variable.
-    pub fn real(&self, vr: Vr) -> f64 {
-        self.real[vr as usize]
-    }
-
-    /// `N` consecutive Real variables from `first`.
-    pub fn reals<const N: usize>(&self, first: Vr) -> [f64; N] {
-        std::array::from_fn(|i| self.real[first as usize + i])
-    }
-
-    /// An Integer variable.
-    pub fn integer(&self, vr: Vr) -> i32 {
-        self.integer[vr as usize]
-    }
-
-    /// A Boolean variable.
-    pub fn boolean(&self, vr: Vr) -> bool {
-        self.boolean[vr as usize]
-    }
-
-    /// A String variable.
-    pub fn string(&self, vr: Vr) -> &str {
-        &self.string[vr as usize]
-    }
-
-    /// Writes a Real variable (the model's outputs).
-    pub fn set_real(&mut self, vr: Vr, x: f64) {
-        self.real[vr as usize] = x;
-    }
-
-    /// Writes `xs.len()` consecutive Real variables from `first`.
-    pub fn set_reals(&mut self, first: Vr, xs: &[f64]) {
-        let i = first as usize;
-        self.real[i..i + xs.len()].copy_from_slice(xs);
-    }
-
-    /// Writes an Integer variable.
-    pub fn set_integer(&mut self, vr: Vr, x: i32) {
-        self.integer[vr as usize] = x;
-    }
-
-    /// Writes a Boolean variable.
-    pub fn set_boolean(&mut self, vr: Vr, x: bool) {
-        self.boolean[vr as usize] = x;
-    }
-
-    /// Whether the parameters of `table` hold the same values in `self` and `other` (what an
-    /// engine is built from).
-    fn same_parameters(&self, other: &Values, table: &[Variable]) -> bool {
-        table
-            .iter()
-            .filter(|v| v.causality == Causality::Parameter)
-            .all(|v| {
-                let i = v.vr as usize;
-                match v.kind() {
-                    Kind::Real => self.real[i].to_bits() == other.real[i].to_bits(),
-                    Kind::Integer => self.integer[i] == other.integer[i],
-                    Kind::Boolean => self.boolean[i] == other.boolean[i],
-                    Kind::String => self.string[i] == other.string[i],
-                }
-            })
-    }
 }
 
 /// Everything needed to restore an instance (FMU state get/set/serialise): the variables, the
@@ -539,6 +374,7 @@ pub(crate) mod tests {
     use super::*;
     use crate::models::controller::{ControllerFmu, vr};
     use std::cell::RefCell;
+    use std::fmt;
 
     /// A log that keeps every message (tests of the models use it too).
     #[derive(Default)]

@@ -11,7 +11,10 @@
 //! - [`model`]: what a model supplies: its [`model::Spec`] (identity, variable table,
 //!   resources, documentation) and the [`model::Model`] trait (build, step, state);
 //! - [`models`]: the models (`controller`, `plant`) and the GUID → model registry;
-//! - [`vars`]: the variable-table types, the `variables!` macro and the XML renderer;
+//! - [`vars`]: the variable-table types and the `variables!` macro;
+//! - [`model_description`]: `modelDescription.xml` rendered from a model's table;
+//! - [`log`] and [`values`]: what a model's step sees: the status and log sink, the variable
+//!   storage;
 //! - [`instance`]: the generic instance (safe code, no FMI type): storage, parameter freezing,
 //!   get/set checks, step arithmetic, FMU state, for any model;
 //! - [`state_machine`]: which call is allowed in which state, as data;
@@ -27,11 +30,14 @@ pub mod docs;
 pub mod engine;
 mod ffi;
 pub mod instance;
+pub mod log;
 pub mod model;
+pub mod model_description;
 pub mod models;
 pub mod resources;
 pub mod state_machine;
+pub mod values;
 pub mod vars;
 
 pub use docs::render_documentation;
-pub use vars::render_model_description;
+pub use model_description::render_model_description;

@@ -12,7 +12,8 @@ use std::path::Path;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use crate::instance::{Log, Status, Values};
+use crate::log::{Log, Status};
+use crate::values::Values;
 use crate::vars::Variable;
 
 /// The static description of one model (one FMU).

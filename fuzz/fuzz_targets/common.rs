@@ -3,8 +3,8 @@
 //! `sniff::parse_bytes` makes them, writes as Parquet (markers, analog and rigid bodies)
 //! without error, up to 20 000 samples (to keep executions fast).
 
-use freexo_pipeline::Recording;
-use freexo_pipeline::parquet_io::{self, WriteOptions};
+use freexo_io::Recording;
+use freexo_io::parquet_io::{self, WriteOptions};
 use std::path::Path;
 
 /// Samples above which a parsed recording is not written (a write costs time per sample).

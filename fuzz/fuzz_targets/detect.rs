@@ -5,7 +5,7 @@
 //! exactly the detected format's name.
 #![no_main]
 
-use freexo_pipeline::sniff;
+use freexo_io::sniff;
 use libfuzzer_sys::fuzz_target;
 use std::path::Path;
 

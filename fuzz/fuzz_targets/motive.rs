@@ -7,7 +7,7 @@
 
 mod common;
 
-use freexo_pipeline::text::{self, motive::MotiveUp};
+use freexo_io::text::{self, motive::MotiveUp};
 use libfuzzer_sys::fuzz_target;
 use std::path::Path;
 

@@ -10,7 +10,7 @@ use std::path::Path;
 
 fuzz_target!(|data: &[u8]| {
     let path = Path::new("fuzz.bin");
-    if let Ok(rec) = freexo_pipeline::sniff::parse_bytes(data, path) {
+    if let Ok(rec) = freexo_io::sniff::parse_bytes(data, path) {
         common::writes_as_parquet(rec, path);
     }
 });

@@ -6,7 +6,7 @@
 
 mod common;
 
-use freexo_pipeline::text;
+use freexo_io::text;
 use libfuzzer_sys::fuzz_target;
 use std::path::Path;
 

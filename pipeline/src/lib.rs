@@ -1,50 +1,29 @@
 //! # freexo-pipeline
 //!
-//! The library behind the `freexo` command: mocap readers (C3D, Vicon Nexus CSV, TRC, Motive
-//! CSV, Qualisys TSV) into one in-memory [`Recording`], the Parquet layout every later stage
-//! reads, and the batch stages (convert, angles, synth, train, evaluate, ik, report, mcap).
+//! The `freexo` command: its subcommands ([`cli`], [`commands`]: clap arguments, progress,
+//! exit codes), and the runs that chain every stage — the demo ([`experiment::demo`]) and the
+//! two-subject ADL study ([`experiment::adl`]).
+//!
+//! What belongs here: what only the command line needs, and the end-to-end runs that use the
+//! stages and the figures together. What does not: a reader, a writer or a schema
+//! (`freexo-io`), a computing stage (`freexo-study`), a figure (`freexo-report`). A new stage
+//! goes into `freexo-study` and gets a thin subcommand here.
+//!
+//! The crate also keeps the paths of the single crate it was before issue 33 (`docs/design.md`,
+//! "Crates"): `freexo_pipeline::c3d`, `::angles`, `::experiment::training`, … are the same
+//! items as `freexo_io::c3d`, `freexo_study::angles`, `freexo_study::experiment::training`,
+//! re-exported, not copies.
 //!
 //! User guides, one per stage, in the repository: `docs/convert.md` (`freexo convert`),
 //! `docs/angles.md` (`freexo angles`, `freexo synth`) and `docs/experiment.md` (`train`,
 //! `evaluate`, `ik`, `report`, `mcap`, `demo`).
-//!
-//! Units: every [`Recording`] holds metres and seconds whatever the source used; the source's
-//! unit is kept in [`Recording::original_units`].
-//!
-//! Features: `cli` (default) adds the `freexo` command ([`cli`], [`commands`]: clap, progress
-//! bars) and the figures (`experiment::report`, `experiment::demo`: plotters). Without it the
-//! crate is the library alone, as the Python binding (`python/`) uses it.
 
-pub mod c3d;
-#[cfg(feature = "cli")]
 pub mod cli;
-#[cfg(feature = "cli")]
 pub mod commands;
-pub mod error;
-pub mod recording;
-pub mod text;
-
-pub use error::{Error, Result};
-pub use recording::Recording;
-
-// --- readers / writers / parquet / convert (issue 4) ---
-pub mod batch;
-pub mod convert;
-pub mod engine;
-pub mod parquet_io;
-pub mod presets;
-pub mod schema;
-pub mod sniff;
-
-// --- angles / synth (issue 5) ---
-pub mod angles;
-pub mod synth;
-
-// --- train / evaluate / ik / report / mcap / demo (issue 6) ---
 pub mod experiment;
 
-// --- real ADL experiment: motion map (issue 20) ---
-pub mod motion_map;
-
-// --- every fallback and degraded method, with its message (issue 32) ---
-pub mod warnings;
+pub use freexo_io::{
+    Error, Recording, Result, atomic, batch, c3d, convert, error, parquet_io, presets, recording,
+    schema, sniff, text,
+};
+pub use freexo_study::{angles, engine, motion_map, synth, warnings};

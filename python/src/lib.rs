@@ -7,7 +7,7 @@
 //! file, the field and the value). The Python package `freexo` (`python/freexo/`) re-exports
 //! these names with their documentation and type stubs.
 //!
-//! Warnings (`freexo_pipeline::warnings`: every fallback or degraded method) reach Python
+//! Warnings (`freexo_study::warnings`: every fallback or degraded method) reach Python
 //! twice: in each returned table's schema metadata under `freexo.warnings` (a JSON array, as
 //! in the files the command writes), and as one `freexo.FreexoWarning` (a `UserWarning`) per
 //! warning, issued when the function returns, message `<source>: <warning>`.
@@ -16,17 +16,17 @@ use arrow_array::cast::AsArray;
 use arrow_array::types::Float64Type;
 use arrow_array::{Array, ArrayRef, RecordBatch};
 use arrow_schema::{DataType, SchemaRef};
-use freexo_pipeline::angles::inputs::{compute_inputs, read_input};
-use freexo_pipeline::angles::{AnglesOptions, GhMethod};
-use freexo_pipeline::convert::{self, ConvertSettings};
-use freexo_pipeline::engine;
-use freexo_pipeline::experiment::angles::AnglesTrial;
-use freexo_pipeline::experiment::frames::IkFrames;
-use freexo_pipeline::experiment::ik_run::{SolverChoice, kinematic_model, run_trial};
-use freexo_pipeline::experiment::model_file::{GirdleModel as Model, Predictor};
-use freexo_pipeline::presets::Preset;
-use freexo_pipeline::text::motive::MotiveUp;
-use freexo_pipeline::{Error, Recording, parquet_io, sniff};
+use freexo_io::convert::{self, ConvertSettings};
+use freexo_io::presets::Preset;
+use freexo_io::text::motive::MotiveUp;
+use freexo_io::{Error, Recording, parquet_io, sniff};
+use freexo_study::angles::inputs::{compute_inputs, read_input};
+use freexo_study::angles::{AnglesOptions, GhMethod};
+use freexo_study::engine;
+use freexo_study::experiment::angles::AnglesTrial;
+use freexo_study::experiment::frames::IkFrames;
+use freexo_study::experiment::ik_run::{SolverChoice, kinematic_model, run_trial};
+use freexo_study::experiment::model_file::{GirdleModel as Model, Predictor};
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -106,11 +106,11 @@ fn warn_all(py: Python<'_>, source: &str, warnings: &[String]) -> PyResult<()> {
 fn table_warnings(schema: &arrow_schema::Schema, default: &str) -> (String, Vec<String>) {
     let meta = schema.metadata();
     let warnings = meta
-        .get(freexo_pipeline::schema::keys::WARNINGS)
+        .get(freexo_io::schema::keys::WARNINGS)
         .and_then(|w| serde_json::from_str(w).ok())
         .unwrap_or_default();
     let source = meta
-        .get(freexo_pipeline::schema::keys::SOURCE_PATH)
+        .get(freexo_io::schema::keys::SOURCE_PATH)
         .cloned()
         .unwrap_or_else(|| default.to_string());
     (source, warnings)
@@ -287,7 +287,7 @@ fn read_rigid_bodies(
 
 /// A table that a recording may lack (`table` of the parsed source), as pyarrow or `None`;
 /// the parsing and `table` run with the GIL released.
-type OptionalTable = freexo_pipeline::Result<Option<(SchemaRef, Vec<RecordBatch>)>>;
+type OptionalTable = freexo_io::Result<Option<(SchemaRef, Vec<RecordBatch>)>>;
 fn optional_table(
     py: Python<'_>,
     table: fn(&convert::Source) -> OptionalTable,
@@ -331,7 +331,7 @@ fn angles_input(o: &Bound<'_, PyAny>) -> PyResult<AnglesInput> {
         let (batches, schema) = table.into_inner();
         let meta: HashMap<String, String> = schema.metadata().into();
         let path = PathBuf::from(
-            meta.get(freexo_pipeline::schema::keys::SOURCE_PATH)
+            meta.get(freexo_io::schema::keys::SOURCE_PATH)
                 .cloned()
                 .unwrap_or_else(|| "<table>".into()),
         );
@@ -626,7 +626,7 @@ fn ik(
     let batch = py
         .detach(|| -> Result<RecordBatch, Error> {
             let kin =
-                freexo_pipeline::experiment::ik_run::kinematic_model(kinematic_model.as_deref())?;
+                freexo_study::experiment::ik_run::kinematic_model(kinematic_model.as_deref())?;
             let runs: Vec<IkFrames> = run_trial(model, &kin, &trial, solver)?;
             Ok(IkFrames::to_batch(&runs))
         })
@@ -635,14 +635,14 @@ fn ik(
     warned_pyarrow(py, batch.schema(), vec![batch], &source)
 }
 
-/// Runs one of the engines' map steps (`freexo_pipeline::engine`) on the (path, content)
+/// Runs one of the engines' map steps (`freexo_study::engine`) on the (path, content)
 /// columns with the GIL released; its error as the matching Python exception.
 fn map_step<T: Send>(
     py: Python<'_>,
     paths: PyArray,
     contents: PyArray,
     settings: &ConvertSettings,
-    step: fn(&ArrayRef, &ArrayRef, &ConvertSettings) -> freexo_pipeline::Result<T>,
+    step: fn(&ArrayRef, &ArrayRef, &ConvertSettings) -> freexo_io::Result<T>,
 ) -> PyResult<T> {
     let (paths, contents) = (paths.into_inner().0, contents.into_inner().0);
     py.detach(|| step(&paths, &contents, settings))
@@ -671,7 +671,7 @@ fn engine_convert(
     let settings = settings(markers, motive_up)?;
     let (markers, files) = map_step(py, paths, contents, &settings, engine::convert_batches)?;
     Ok((
-        to_pyarrow(py, freexo_pipeline::schema::engine_markers(), markers)?,
+        to_pyarrow(py, freexo_io::schema::engine_markers(), markers)?,
         PyRecordBatch::new(files).into_pyarrow(py)?.unbind(),
     ))
 }
@@ -722,19 +722,19 @@ fn engine_angles(
             engine::angles_batches(&paths, &contents, &settings, preset.as_ref(), &base)
         })
         .map_err(py_err)?;
-    to_pyarrow(py, freexo_pipeline::schema::engine_angles(), batches)
+    to_pyarrow(py, freexo_io::schema::engine_angles(), batches)
 }
 
 /// exit_status(max_failed, inputs, failed) -> (int, str | None)
 ///
 /// The exit rule of `freexo convert` and `freexo angles` (`--max-failed N|P%`,
-/// `freexo_pipeline::batch::MaxFailed`) for the Spark and Ray conversions: (0 when the
+/// `freexo_io::batch::MaxFailed`) for the Spark and Ray conversions: (0 when the
 /// `failed` files among the `inputs` handled are within `max_failed`, else 3; the line to
 /// print after the summary, None when no file failed). Raises `ValueError` naming a bad
 /// `max_failed` (`-1`, `abc`, `150%`).
 #[pyfunction]
 fn exit_status(max_failed: &str, inputs: usize, failed: usize) -> PyResult<(u8, Option<String>)> {
-    let m: freexo_pipeline::batch::MaxFailed = max_failed.parse().map_err(PyValueError::new_err)?;
+    let m: freexo_io::batch::MaxFailed = max_failed.parse().map_err(PyValueError::new_err)?;
     Ok((m.exit_code(failed, inputs), m.verdict(failed, inputs)))
 }
 

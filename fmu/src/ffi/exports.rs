@@ -12,7 +12,7 @@ use fmi_sys::fmi2::*;
 use super::{
     Component, Logger, SavedState, get_converted, guard, opt_str, set_converted, slice, slice_mut,
 };
-use crate::instance::Status;
+use crate::log::Status;
 use crate::models;
 use crate::resources::resource_dir_from_uri;
 use crate::state_machine::{Function, State};

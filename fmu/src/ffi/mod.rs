@@ -29,7 +29,8 @@ use fmi_sys::fmi2::{
     fmi2String,
 };
 
-use crate::instance::{Fmu, Log, LogKind, Snapshot, Status};
+use crate::instance::{Fmu, Snapshot};
+use crate::log::{Log, LogKind, Status};
 use crate::state_machine::{self, Function, Outcome, State};
 use crate::vars::{LOG_CATEGORIES, Vr};
 

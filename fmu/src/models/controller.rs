@@ -15,9 +15,10 @@ use freexo_core::Joints;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 
 use crate::engine::{self, Controller, ControllerConfig, ControllerState, TickInput};
-use crate::instance::{Log, LogKind, Status, Values};
+use crate::log::{Log, LogKind, Status};
 use crate::model::{Model, Spec};
 use crate::resources::read_resource;
+use crate::values::Values;
 use crate::vars::{Start, TICK_S, Variable, Vr, variables};
 
 /// The model identifier: the shared library's file stem and `modelIdentifier` in the XML.

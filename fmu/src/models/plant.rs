@@ -22,9 +22,10 @@ use freexo_core::{Joints, KinematicModel};
 use serde::{Deserialize, Serialize};
 
 use crate::engine;
-use crate::instance::{Log, LogKind, Status, Values};
+use crate::log::{Log, LogKind, Status};
 use crate::model::{Model, Spec};
 use crate::resources::read_resource;
+use crate::values::Values;
 use crate::vars::{Start, TICK_S, Variable, variables};
 
 /// The model identifier: the shared library's file stem in `freexo_plant.fmu` and

@@ -62,7 +62,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let model = args.girdle.read()?;
     let map = args.motion_map.map()?;
     let inputs = args.study.select(&args.inputs)?;
-    let trials = crate::motion_map::read_trials_mapped(&inputs, map.as_ref())?;
+    let trials = crate::experiment::training::read_trials_mapped(&inputs, map.as_ref())?;
     let filter_hz = if args.no_filter {
         None
     } else {

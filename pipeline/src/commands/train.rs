@@ -116,7 +116,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let cfg = args.config()?;
     let map = args.motion_map.map()?;
     let inputs = args.study.select(&args.inputs)?;
-    let trials = crate::motion_map::read_trials_mapped(&inputs, map.as_ref())?;
+    let trials = crate::experiment::training::read_trials_mapped(&inputs, map.as_ref())?;
     let files: Vec<String> = inputs.iter().map(|p| p.display().to_string()).collect();
     let bar = indicatif::ProgressBar::new(0);
     bar.set_style(

@@ -163,11 +163,12 @@ pub fn run_demo(cfg: &DemoConfig, progress: &(dyn Fn(usize, usize) + Sync)) -> R
         ));
     }
     let map = cfg.motion_map.as_ref();
-    let train_trials = crate::motion_map::read_trials_mapped(&train_files, map)?;
-    let test_trials: Vec<AnglesTrial> = crate::motion_map::read_trials_mapped(&test_files, map)?
-        .into_iter()
-        .filter(|t| t.motion != "calibration")
-        .collect();
+    let train_trials = crate::experiment::training::read_trials_mapped(&train_files, map)?;
+    let test_trials: Vec<AnglesTrial> =
+        crate::experiment::training::read_trials_mapped(&test_files, map)?
+            .into_iter()
+            .filter(|t| t.motion != "calibration")
+            .collect();
     lap("read", &mut stage_s);
 
     // Train: the paper's motions when the training set has them, else everything.

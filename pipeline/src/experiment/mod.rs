@@ -1,21 +1,9 @@
-//! Library logic of the paper's experiment stages (issue 6): training, evaluation, IK runs,
-//! report rendering and MCAP writing. The `freexo` subcommands in `commands/` are thin wrappers.
+//! The paper's experiment: the stages (`freexo_study::experiment`, re-exported here), the
+//! figures (`freexo_report`'s [`report`] and [`tracking`]) and the two runs that chain them,
+//! [`demo`] and [`adl`], which live in this crate.
 
-#[cfg(feature = "cli")]
+pub use freexo_report::{report, tracking};
+pub use freexo_study::experiment::*;
+
 pub mod adl;
-pub mod angles;
-#[cfg(feature = "cli")]
 pub mod demo;
-pub mod evaluation;
-pub mod frames;
-pub mod ik_run;
-pub mod io;
-pub mod mcap_writer;
-pub mod model_file;
-#[cfg(feature = "cli")]
-pub mod report;
-pub mod synthetic;
-pub mod tables;
-#[cfg(feature = "cli")]
-pub mod tracking;
-pub mod training;
