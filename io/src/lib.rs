@@ -12,7 +12,7 @@
 //! through every stage unchanged.
 //!
 //! What does not: anything that computes on the markers (joint angles, the model, IK — that is
-//! `freexo-study`), figures (`freexo-report`), and command-line parsing beyond the clap derives
+//! `freexo-study`), figures (`freexo-figures`), and command-line parsing beyond the clap derives
 //! of option types (`freexo-pipeline`). This crate depends on `freexo-core` only for a median
 //! and to wrap its errors.
 //!

@@ -6,7 +6,7 @@
 //!
 //! What belongs here: what only the command line needs, and the end-to-end runs that use the
 //! stages and the figures together. What does not: a reader, a writer or a schema
-//! (`freexo-io`), a computing stage (`freexo-study`), a figure (`freexo-report`). A new stage
+//! (`freexo-io`), a computing stage (`freexo-study`), a figure (`freexo-figures`). A new stage
 //! goes into `freexo-study` and gets a thin subcommand here.
 //!
 //! The crate also keeps the paths of the single crate it was before issue 33 (`docs/design.md`,

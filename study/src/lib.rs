@@ -11,7 +11,7 @@
 //! ([`warnings`]) and the Spark / Ray map step over Arrow batches ([`engine`]).
 //!
 //! What does not: file formats and the batch engine (`freexo-io`, which this crate uses),
-//! figures (`freexo-report`), the commands, the demo and the two-subject ADL runs
+//! figures (`freexo-figures`), the commands, the demo and the two-subject ADL runs
 //! (`freexo-pipeline`), and the algorithms themselves (MLS-SVR, CTPPG-IK, the filters, the
 //! kinematic model: `freexo-core`, pure and without I/O).
 //!

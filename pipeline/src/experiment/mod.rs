@@ -1,8 +1,8 @@
 //! The paper's experiment: the stages (`freexo_study::experiment`, re-exported here), the
-//! figures (`freexo_report`'s [`report`] and [`tracking`]) and the two runs that chain them,
+//! figures (`freexo_figures`'s [`report`] and [`tracking`]) and the two runs that chain them,
 //! [`demo`] and [`adl`], which live in this crate.
 
-pub use freexo_report::{report, tracking};
+pub use freexo_figures::{report, tracking};
 pub use freexo_study::experiment::*;
 
 pub mod adl;

@@ -1,6 +1,6 @@
 //! Library logic of the paper's experiment stages (issue 6): training the girdle model,
 //! evaluation, offline IK runs, their tables, and MCAP writing. The figures are
-//! `freexo-report`'s, the demo and the ADL runs `freexo-pipeline`'s; the `freexo` subcommands
+//! `freexo-figures`'s, the demo and the ADL runs `freexo-pipeline`'s; the `freexo` subcommands
 //! are thin wrappers over these modules.
 
 pub mod angles;

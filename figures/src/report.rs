@@ -3,7 +3,7 @@
 //!
 //! Figures are described as data ([`Figure`]: panels of line series or grouped bars) and drawn
 //! by one renderer for both backends. Text uses the DejaVu Sans font compiled into the binary
-//! (`report/assets/fonts/`, Bitstream Vera licence), so no system font is needed at run time.
+//! (`figures/assets/fonts/`, Bitstream Vera licence), so no system font is needed at run time.
 //!
 //! - Fig. 8: measured vs MLS-SVR predicted φed (θ1) and φpr (θ2) over time, one figure per motion.
 //! - Fig. 9: R² and RMSE per motion, θ1 and θ2, MLS-SVR and polynomial.
@@ -22,7 +22,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
-/// The font, compiled in (see `report/assets/fonts/LICENSE-DejaVu.txt`).
+/// The font, compiled in (see `figures/assets/fonts/LICENSE-DejaVu.txt`).
 static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 const FAMILY: &str = "sans-serif";
 
