@@ -13,6 +13,8 @@ if [ -z "${STEP_LOG:-}" ]; then
 fi
 step "  setup" bash scripts/setup.sh
 export FREEXO_PYTHON="$PWD/.venv/bin/python"
+# No import circle between the modules of a crate (cargo forbids them between crates).
+step "  module circles" python3 scripts/module_circles.py
 step "  cargo test" cargo test --workspace --release
 # The binary exactly as scripts/demo.sh builds it (the docs check runs the demo verbatim). Its
 # units are the ones cargo test just built (xtask/Cargo.toml aligns the features), so this
