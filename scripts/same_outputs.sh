@@ -60,7 +60,7 @@ normalise() {
     -e 's/"date": *"[0-9T:Z-]+"/"date": D/g' \
     -e 's/[0-9]+(\.[0-9]+)? ?(s|ms|µs)\b/T\2/g' \
     -e 's/[0-9]+(\.[0-9]+)? (frames|files|MB)\/s/R \2\/s/g' \
-    -e 's/^((ok|failed|skipped) +[^ ]+ +[0-9]+ +)[0-9]+\.[0-9]+/\1T/'
+    -e 's/^((ok|skipped|FAILED) +[^ ]+ +[0-9]+ +)[0-9]+\.[0-9]+/\1T/'
 }
 # Both run in the same folder, then moved apart: the outputs record their inputs' paths.
 rm -rf "$out/old" "$out/new"
